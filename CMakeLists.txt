@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(gaitlab VERSION 0.1.0 LANGUAGES C CXX)
+
+# The AVR cross build (preset `mega`) compiles only the freestanding parts: the protocol and the node
+# core, the same sources the host tests exercise.
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic" AND CMAKE_SYSTEM_PROCESSOR STREQUAL "avr")
+  set(GAITLAB_AVR ON)
+else()
+  set(GAITLAB_AVR OFF)
+endif()
+
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+if(NOT GAITLAB_AVR)
+  set(CMAKE_CXX_STANDARD 20)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  set(CMAKE_CXX_EXTENSIONS OFF)
+  add_compile_options(-Wall -Wextra -Werror)
+  if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+  endif()
+endif()
+
+# The freestanding code targets C++14 everywhere, so a host build catches what avr-g++ 5.4 would reject.
+set(GAITLAB_FREESTANDING_STD 14)
+
+add_subdirectory(common)
+add_subdirectory(firmware)
+
+if(NOT GAITLAB_AVR)
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+  find_package(Boost 1.74 REQUIRED)
+  find_package(nlohmann_json 3.11 REQUIRED)
+  find_package(CLI11 REQUIRED)
+  find_package(Threads REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+
+  add_subdirectory(sim)
+  add_subdirectory(host)
+
+  include(CTest)
+  if(BUILD_TESTING)
+    find_package(Catch2 2.13 REQUIRED)
+    include(Catch)
+    add_subdirectory(tests)
+  endif()
+endif()

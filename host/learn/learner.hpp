@@ -1,0 +1,32 @@
+#pragma once
+// What a learner's training loop reports to, and asks of, the run that hosts it (host/run/). The
+// loop itself lives in the learner's own file, CleanRL style.
+#include <cstdint>
+#include <nlohmann/json.hpp>
+
+namespace gaitlab::host {
+
+struct EpisodeStats {
+  int64_t episode = 0;         // index, from 0
+  double episode_return = 0.0;
+  int64_t steps = 0;           // steps in this episode
+  int64_t total_steps = 0;     // steps since the start of the run (resumes included)
+  double reward_window = 0.0;  // mean of the last `window` rewards (seed 002: 1000)
+  int64_t falls = 0;           // steps in this episode with tilt beyond the threshold
+  nlohmann::json extra;        // learner-specific metrics, e.g. {"losses/td_loss": 0.01}
+};
+
+class TrainContext {
+ public:
+  virtual ~TrainContext() = default;
+  // True once the budget is spent or the user pressed Ctrl-C; the loop then checkpoints and returns.
+  virtual bool should_stop(int64_t total_steps, int64_t episodes) const = 0;
+  // One line of log.jsonl, and the progress display.
+  virtual void on_episode(const EpisodeStats& stats) = 0;
+  // Atomically replaces the run's checkpoint with `state` (write-then-rename).
+  virtual void save_checkpoint(const nlohmann::json& state) = 0;
+  // The greedy policy, for policy.json and `hostd eval`.
+  virtual void save_policy(const nlohmann::json& policy) = 0;
+};
+
+}  // namespace gaitlab::host

@@ -1,0 +1,46 @@
+#pragma once
+// A robot as hostd sees it: capabilities, one command answered by one sample, and stop. The session
+// over a transport implements it (host/link/session.hpp); tasks use only this interface.
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "common/messages.hpp"
+
+namespace gaitlab::host {
+
+// The link failed in a way the caller can report: nothing answered, versions disagree, the port
+// vanished. The message names the port and what was expected.
+class LinkError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RobotSample {
+  uint32_t counter = 0;
+  double device_time_s = 0.0;
+  std::array<double, 3> accel_g{};  // raw LSBs / accel_lsb_per_g, in the sensor's own axes
+  std::vector<int16_t> positions;   // joint units (steps or µs)
+  uint8_t flags = 0;                // proto::kSample*
+  bool clamped() const { return flags & proto::kSampleClamped; }
+  bool moved() const { return flags & proto::kSampleMoved; }
+  bool estopped() const { return flags & proto::kSampleEstopped; }
+};
+
+class Robot {
+ public:
+  virtual ~Robot() = default;
+  virtual const proto::Capabilities& capabilities() const = 0;
+  // Sends one JOINT_COMMAND and waits for its SENSOR_SAMPLE. Throws LinkError.
+  virtual RobotSample command(const proto::JointCommand& cmd) = 0;
+  // Motors off now (ESTOP). Never throws: it runs on every exit path.
+  virtual void stop() noexcept = 0;
+  // Clears a latched e-stop (CLEAR_ESTOP). Throws LinkError.
+  virtual void resume() = 0;
+  // e.g. "serial /dev/ttyUSB0 @ 250000" or "emulator (pty /dev/pts/4)".
+  virtual std::string describe() const = 0;
+};
+
+}  // namespace gaitlab::host

@@ -1,0 +1,4 @@
+# The emulated robots: ODE models with sensor and actuator models (mega/), and the emulator that runs
+# the node core on a simulated HAL, over a pty or in-process (emu/).
+add_subdirectory(mega)
+add_subdirectory(emu)

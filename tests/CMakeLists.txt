@@ -1,0 +1,27 @@
+# Catch2 tests, one executable per module, each test case registered with CTest under a label:
+# unit (no processes, no pty), integration (programs talking over a real pty), hil (simavr).
+add_library(gaitlab_catch_main OBJECT catch_main.cpp)
+target_link_libraries(gaitlab_catch_main PUBLIC Catch2::Catch2)
+
+# gaitlab_add_test(<name> LABEL <unit|integration|hil> SOURCES <...> LIBS <...>)
+function(gaitlab_add_test name)
+  cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  if(NOT ARG_LABEL MATCHES "^(unit|integration|hil)$")
+    message(FATAL_ERROR "gaitlab_add_test(${name}): LABEL must be unit, integration or hil, not '${ARG_LABEL}'")
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE gaitlab_catch_main Catch2::Catch2 ${ARG_LIBS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    GAITLAB_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+    GAITLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES LABELS ${ARG_LABEL})
+endfunction()
+
+add_subdirectory(protocol)
+add_subdirectory(node)
+add_subdirectory(sim)
+add_subdirectory(link)
+add_subdirectory(learn)
+add_subdirectory(host)
+add_subdirectory(integration)

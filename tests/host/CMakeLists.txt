@@ -1,0 +1,1 @@
+# tests/host: filled by its module's owner

@@ -1,0 +1,1 @@
+# tests/integration: filled by its module's owner

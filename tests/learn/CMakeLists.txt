@@ -1,0 +1,1 @@
+# tests/learn: filled by its module's owner

@@ -1,0 +1,1 @@
+# tests/link: filled by its module's owner

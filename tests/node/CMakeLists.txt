@@ -1,0 +1,1 @@
+# tests/node: filled by its module's owner

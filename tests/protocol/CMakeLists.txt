@@ -1,0 +1,1 @@
+# tests/protocol: filled by its module's owner
