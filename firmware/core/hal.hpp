@@ -14,7 +14,7 @@ enum class Event : uint8_t {
   LinkTimeout,     // detail: ms since the last valid frame; motors are already off
   Estop,           // detail: reason
   EstopCleared,    // detail: 0
-  BadFrame,        // detail: the receiver's running count of dropped frames
+  BadFrame,        // detail: running count of dropped frames (as HEARTBEAT bad_frames reports it)
   Fault,           // detail: FaultCode
   Clamped,         // detail: bit mask of clamped joints
 };
@@ -42,6 +42,14 @@ class Hal {
   GAITLAB_NODISCARD virtual bool accel_read(int16_t raw[3]) = 0;
   // Bytes the serial hardware lost (RX overrun) since start-up.
   virtual uint16_t serial_overruns() { return 0; }
+
+  // A CONFIG_SET the node accepted for a key the board acts on (StepRateHz, HoldCoils; already
+  // range-checked). Return false when the board cannot apply it: the host then gets BadValue.
+  virtual bool apply_config(proto::ConfigKey key, int32_t value) {
+    (void)key;
+    (void)value;
+    return true;
+  }
 
   virtual void on_event(Event event, uint16_t detail) {
     (void)event;

@@ -1,1 +1,2 @@
-# tests/node: filled by its module's owner
+# The node state machine (firmware/core) against a fake board and a fake host; no processes, no pty.
+gaitlab_add_test(test_node LABEL unit SOURCES test_node.cpp LIBS gaitlab_node)
