@@ -1,1 +1,7 @@
-# sim/emu
+# sim/emu: the node core on a simulated HAL (in-process library) and the pty program gaitlab-emu.
+add_library(gaitlab_emu STATIC emulator.cpp sim_hal.cpp)
+target_include_directories(gaitlab_emu PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gaitlab_emu PUBLIC gaitlab_node gaitlab_sim_mega nlohmann_json::nlohmann_json)
+
+add_executable(gaitlab-emu main.cpp)
+target_link_libraries(gaitlab-emu PRIVATE gaitlab_emu CLI11::CLI11 util)

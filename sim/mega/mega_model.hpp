@@ -1,0 +1,130 @@
+#pragma once
+// ODE model of the seed-002 Mega biped: a 90 x 90 x 45 mm body hanging from a ball joint above it,
+// two legs of hip / knee / ankle pitch hinges, each driven by a 28BYJ-48, the feet standing on two
+// free discs that slide on the ground. Dimensions, masses and their sources: sim/mega/README.md.
+//
+// Frames. World: x forward, y left, z up, ground plane z = 0. The body frame equals the world frame
+// when the robot stands level. The ADXL345 sits at the body's centre with its +X axis up (body +z),
+// +Y to the robot's right (body -y) and +Z forward (body +x), a right-handed triad that matches the
+// seed's Table I (x reads about +1 g at rest).
+//
+// Joint angles: a positive step count turns the child link about the +y (left) axis by the right-hand
+// rule, so positive hip steps swing the leg backward. Zero steps = straight legs, feet flat.
+#include <cstdint>
+#include <memory>
+
+#include "sim/mega/adxl345_model.hpp"
+#include "sim/mega/stepper_28byj48.hpp"
+
+namespace gaitlab::sim {
+
+struct MegaParams {
+  // Integration (STYLE.md, ODE notes): QuickStep, ERP/CFM in the usual band, real gravity.
+  double dt_s = 0.001;            // 1 ms keeps the 15 g feet stable on stiff contacts
+  int quickstep_iterations = 30;
+  // dWorldStep (dense LCP): with QuickStep (30 iterations) the stiff hinge motors on 15 g feet and
+  // the foot-disc contacts did not converge and the body rocked by several degrees at rest. Nine
+  // bodies cost ~50 us per step, still 20x real time.
+  bool exact_solver = true;
+  double erp = 0.2;
+  double cfm = 1e-5;
+  double gravity_mps2 = 9.81;
+  double settle_s = 0.5;  // run before time zero, twice: damped, then undamped (see settle())
+
+  // Geometry (m) and masses (kg): estimates, see README.md.
+  double body_size_m[3] = {0.090, 0.090, 0.045};  // x (depth), y (width), z (height): the seed
+  double body_mass_kg = 0.18;    // cardboard box, breadboard + ADXL345 + LEDs, wiring, both hip motors
+  double hip_offset_y_m = 0.025; // lateral distance of each hip from the centre line
+  double hip_below_body_m = 0.005;
+  double upper_leg_m = 0.055;    // hip axis to knee axis
+  double lower_leg_m = 0.055;    // knee axis to ankle axis
+  double upper_leg_mass_kg = 0.045;  // 10 g PLA + the knee's 28BYJ-48 (~35 g)
+  double lower_leg_mass_kg = 0.045;  // 10 g PLA + the ankle's 28BYJ-48
+  double foot_size_m[3] = {0.070, 0.035, 0.008};
+  double foot_forward_m = 0.010;     // foot centre ahead of the ankle axis
+  double ankle_above_foot_m = 0.005; // ankle axis above the foot's top face
+  double foot_mass_kg = 0.015;
+  double disc_radius_m = 0.045;
+  double disc_height_m = 0.008;
+  double disc_mass_kg = 0.040;
+
+  // Contacts.
+  double mu_disc_ground = 0.05;  // the discs slide freely
+  double mu_foot_disc = 1.5;     // the feet do not slip on their discs
+  double mu_foot_ground = 0.8;
+  double contact_soft_cfm = 1e-3;  // PLA on a disc is not rigid; stiffer contacts make the hanging body jitter
+  double contact_soft_erp = 0.2;
+  double surface_layer_m = 0.001;
+
+  // Actuators (28BYJ-48 through ULN2003A).
+  double step_rate_steps_per_s = 500.0;  // full steps/s; the firmware's limit, a parameter
+  double step_ramp_s = 0.02;
+  double torque_moving_nm = 0.034;  // rated output torque while stepping (SPEC.md section 6)
+  double torque_holding_nm = 0.50;  // energised and idle: the 64:1 gearbox self-locks (README.md)
+  double torque_detent_nm = 0.25;   // coils off: back-driving the gearbox takes this much (README.md)
+  double servo_gain_per_s = 300.0;  // hinge follows the rotor: rad/s of correction per rad of error
+
+  Adxl345Params accel{};
+};
+
+struct JointLimit {
+  int16_t min_steps;
+  int16_t max_steps;
+};
+
+class MegaModel {
+ public:
+  static constexpr int kJoints = 6;  // order: L hip, L knee, L ankle, R hip, R knee, R ankle
+  // Soft limits in full steps (2048/turn): hip +/-70 deg, knee +/-70 deg, ankle +/-45 deg. The
+  // firmware clamps commands to these and CAPABILITIES reports them.
+  static constexpr JointLimit kJointLimits[kJoints] = {
+      {-400, 400}, {-400, 400}, {-256, 256}, {-400, 400}, {-400, 400}, {-256, 256}};
+  static const char* joint_name(int i);
+
+  explicit MegaModel(const MegaParams& params = {}, uint64_t seed = 1);
+  ~MegaModel();
+  MegaModel(const MegaModel&) = delete;
+  MegaModel& operator=(const MegaModel&) = delete;
+
+  // Absolute targets in full steps, clamped to kJointLimits; energises every motor.
+  void set_targets(const int16_t steps[kJoints]);
+  // Same, with a per-joint rate (full steps/s, <= 0: the limit) to spread a move over a duration.
+  void set_targets(const int16_t steps[kJoints], const double rate_steps_per_s[kJoints]);
+  void set_step_rate(double steps_per_s);
+  double step_rate() const;
+
+  void step();  // one physics step of dt()
+  double dt() const { return params_.dt_s; }
+  double time_s() const { return static_cast<double>(steps_) * params_.dt_s; }
+  uint64_t step_count() const { return steps_; }
+
+  bool busy() const;
+  void positions(int16_t out[kJoints]) const;
+  void release();  // coils off
+  bool energised() const;
+
+  void accel_raw(int16_t out[3]);      // ADXL345 LSBs with noise
+  void accel_g(double out[3]) const;   // filtered, noiseless
+  double joint_angle_rad(int i) const; // ground truth from the ODE hinge
+  double tilt_rad() const;             // ground truth: body up-axis vs world vertical
+  double roll_rad() const;             // about x, positive = left side up
+  double pitch_rad() const;            // about y
+
+  const MegaParams& params() const { return params_; }
+
+ private:
+  struct Ode;
+  void collide(void* g1, void* g2);
+  void settle();
+  void drive_joints();
+  void update_accel();
+
+  MegaParams params_;
+  std::unique_ptr<Ode> ode_;
+  Stepper28byj48 steppers_[kJoints];
+  Adxl345Model accel_;
+  uint64_t steps_ = 0;
+  double prev_point_vel_[3] = {0.0, 0.0, 0.0};
+};
+
+}  // namespace gaitlab::sim
