@@ -1,1 +1,4 @@
-# tests/learn: filled by its module's owner
+# tests/learn: building blocks (MLP, Adam, replay, loss) and the DQN, all on fake envs.
+gaitlab_add_test(test_learn LABEL unit
+  SOURCES test_blocks.cpp test_dqn.cpp
+  LIBS gaitlab_learn)

@@ -1,0 +1,458 @@
+// DQN in one file, CleanRL order: presets and config parsing, the agent (network, acting, update,
+// checkpoint), then the training loop top to bottom.
+#include "host/learn/dqn.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+
+#include "host/learn/losses.hpp"
+
+namespace gaitlab::host {
+
+// ---------------------------------------------------------------------------------------------
+// Config
+// ---------------------------------------------------------------------------------------------
+
+DqnConfig dqn_preset(const std::string& name) {
+  if (name == "seed002") {
+    // The struct defaults are this preset. The paper gives the network, Adam, Smooth L1, softmax(Q*T)
+    // with T = 700 and the 1000-reward window; lr, gamma, batch, buffer and learning start are ours,
+    // in the spirit of the small PyTorch tutorial DQNs it resembles (no separate target network).
+    return DqnConfig{};
+  }
+  if (name == "modern") {
+    // SB3 / CleanRL-style defaults (SPEC section 6): epsilon-greedy 1 -> 0.05, buffer 1e5, target
+    // update 500, Huber loss, gradient-norm clip 10 (SB3). The seed-002 network is kept.
+    DqnConfig c;
+    c.exploration = "epsilon_greedy";
+    c.learning_rate = 2.5e-4;
+    c.gamma = 0.99;
+    c.epsilon_start = 1.0;
+    c.epsilon_end = 0.05;
+    c.epsilon_decay_steps = 10000;
+    c.batch_size = 128;
+    c.buffer_size = 100000;
+    c.learning_starts = 1000;
+    c.train_every = 4;
+    c.target_update_every = 500;
+    c.tau = 1.0;
+    c.max_grad_norm = 10.0;
+    return c;
+  }
+  throw ConfigError("dqn.preset: \"" + name + "\" is not a known preset (known: seed002, modern)");
+}
+
+namespace {
+
+[[noreturn]] void bad_value(const std::string& key, const nlohmann::json& v, const std::string& why) {
+  throw ConfigError("dqn." + key + ": " + v.dump() + " " + why);
+}
+
+double get_number(const std::string& key, const nlohmann::json& v) {
+  if (!v.is_number()) bad_value(key, v, "is not a number");
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) bad_value(key, v, "is not finite");
+  return x;
+}
+
+int get_int(const std::string& key, const nlohmann::json& v) {
+  if (!v.is_number()) bad_value(key, v, "is not an integer");
+  const double x = v.get<double>();  // 1e5 parses as a float; accept it when integral
+  if (x != std::floor(x) || std::abs(x) > 2147483647.0) bad_value(key, v, "is not an integer");
+  return static_cast<int>(x);
+}
+
+using Setter = std::function<void(DqnConfig&, const nlohmann::json&)>;
+
+Setter number_field(double DqnConfig::*field, const std::string& key, std::function<bool(double)> ok,
+                    const std::string& rule) {
+  return [=](DqnConfig& c, const nlohmann::json& v) {
+    const double x = get_number(key, v);
+    if (!ok(x)) bad_value(key, v, rule);
+    c.*field = x;
+  };
+}
+
+Setter int_field(int DqnConfig::*field, const std::string& key, int min_value) {
+  return [=](DqnConfig& c, const nlohmann::json& v) {
+    const int x = get_int(key, v);
+    if (x < min_value) bad_value(key, v, "is not >= " + std::to_string(min_value));
+    c.*field = x;
+  };
+}
+
+const std::map<std::string, Setter>& dqn_setters() {
+  auto positive = [](double x) { return x > 0.0; };
+  auto non_negative = [](double x) { return x >= 0.0; };
+  auto unit_closed = [](double x) { return x >= 0.0 && x <= 1.0; };
+  auto unit_open_right = [](double x) { return x >= 0.0 && x < 1.0; };
+  auto tau_range = [](double x) { return x > 0.0 && x <= 1.0; };
+  static const std::map<std::string, Setter> setters = {
+      {"hidden",
+       [](DqnConfig& c, const nlohmann::json& v) {
+         if (!v.is_array() || v.empty()) bad_value("hidden", v, "is not a non-empty array of layer widths");
+         std::vector<int> widths;
+         for (const auto& w : v) {
+           const int x = get_int("hidden", w);
+           if (x <= 0) bad_value("hidden", v, "has a width that is not > 0");
+           widths.push_back(x);
+         }
+         c.hidden = widths;
+       }},
+      {"learning_rate", number_field(&DqnConfig::learning_rate, "learning_rate", positive, "is not > 0")},
+      {"adam_beta1", number_field(&DqnConfig::adam_beta1, "adam_beta1", unit_open_right, "is not in [0, 1)")},
+      {"adam_beta2", number_field(&DqnConfig::adam_beta2, "adam_beta2", unit_open_right, "is not in [0, 1)")},
+      {"adam_eps", number_field(&DqnConfig::adam_eps, "adam_eps", positive, "is not > 0")},
+      {"gamma", number_field(&DqnConfig::gamma, "gamma", unit_closed, "is not in [0, 1]")},
+      {"exploration",
+       [](DqnConfig& c, const nlohmann::json& v) {
+         if (!v.is_string() || (v != "softmax" && v != "epsilon_greedy")) {
+           bad_value("exploration", v, "is not one of \"softmax\", \"epsilon_greedy\"");
+         }
+         c.exploration = v.get<std::string>();
+       }},
+      {"temperature", number_field(&DqnConfig::temperature, "temperature", positive, "is not > 0")},
+      {"epsilon_start", number_field(&DqnConfig::epsilon_start, "epsilon_start", unit_closed, "is not in [0, 1]")},
+      {"epsilon_end", number_field(&DqnConfig::epsilon_end, "epsilon_end", unit_closed, "is not in [0, 1]")},
+      {"epsilon_decay_steps", int_field(&DqnConfig::epsilon_decay_steps, "epsilon_decay_steps", 0)},
+      {"batch_size", int_field(&DqnConfig::batch_size, "batch_size", 1)},
+      {"buffer_size", int_field(&DqnConfig::buffer_size, "buffer_size", 1)},
+      {"learning_starts", int_field(&DqnConfig::learning_starts, "learning_starts", 0)},
+      {"train_every", int_field(&DqnConfig::train_every, "train_every", 1)},
+      {"target_update_every", int_field(&DqnConfig::target_update_every, "target_update_every", 1)},
+      {"tau", number_field(&DqnConfig::tau, "tau", tau_range, "is not in (0, 1]")},
+      {"huber_delta", number_field(&DqnConfig::huber_delta, "huber_delta", positive, "is not > 0")},
+      {"max_grad_norm", number_field(&DqnConfig::max_grad_norm, "max_grad_norm", non_negative, "is not >= 0")},
+      {"reward_window", int_field(&DqnConfig::reward_window, "reward_window", 1)},
+      {"checkpoint_every_episodes", int_field(&DqnConfig::checkpoint_every_episodes, "checkpoint_every_episodes", 1)},
+  };
+  return setters;
+}
+
+}  // namespace
+
+DqnConfig dqn_config_from_json(const nlohmann::json& j, DqnConfig base) {
+  if (!j.is_object()) throw ConfigError("dqn: " + j.dump() + " is not an object of settings");
+  const auto& setters = dqn_setters();
+  for (const auto& [key, value] : j.items()) {
+    const auto it = setters.find(key);
+    if (it == setters.end()) {
+      std::string known;
+      for (const auto& [name, setter] : setters) known += (known.empty() ? "" : ", ") + name;
+      throw ConfigError("dqn." + key + ": unknown key (value " + value.dump() + "); known keys: " + known);
+    }
+    it->second(base, value);
+  }
+  return base;
+}
+
+nlohmann::json to_json(const DqnConfig& c) {
+  return {{"hidden", c.hidden},
+          {"learning_rate", c.learning_rate},
+          {"adam_beta1", c.adam_beta1},
+          {"adam_beta2", c.adam_beta2},
+          {"adam_eps", c.adam_eps},
+          {"gamma", c.gamma},
+          {"exploration", c.exploration},
+          {"temperature", c.temperature},
+          {"epsilon_start", c.epsilon_start},
+          {"epsilon_end", c.epsilon_end},
+          {"epsilon_decay_steps", c.epsilon_decay_steps},
+          {"batch_size", c.batch_size},
+          {"buffer_size", c.buffer_size},
+          {"learning_starts", c.learning_starts},
+          {"train_every", c.train_every},
+          {"target_update_every", c.target_update_every},
+          {"tau", c.tau},
+          {"huber_delta", c.huber_delta},
+          {"max_grad_norm", c.max_grad_norm},
+          {"reward_window", c.reward_window},
+          {"checkpoint_every_episodes", c.checkpoint_every_episodes}};
+}
+
+// ---------------------------------------------------------------------------------------------
+// The agent
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+std::vector<int> layer_sizes(const DqnConfig& c, int obs_dim, int action_count) {
+  std::vector<int> sizes{obs_dim};
+  sizes.insert(sizes.end(), c.hidden.begin(), c.hidden.end());
+  sizes.push_back(action_count);
+  return sizes;
+}
+
+int argmax_column(const Eigen::MatrixXf& q, Eigen::Index col) {
+  Eigen::Index best = 0;
+  for (Eigen::Index a = 1; a < q.rows(); ++a) {
+    if (q(a, col) > q(best, col)) best = a;
+  }
+  return static_cast<int>(best);
+}
+
+}  // namespace
+
+Dqn::Dqn(const DqnConfig& config, int obs_dim, int action_count, uint64_t seed)
+    : config_(config), obs_dim_(obs_dim), action_count_(action_count), rng_(make_rng(seed, 2)) {
+  if (obs_dim <= 0 || action_count <= 0) {
+    throw ConfigError("dqn: obs_dim " + std::to_string(obs_dim) + " and action_count " +
+                      std::to_string(action_count) + " must be > 0");
+  }
+  online_ = Mlp(layer_sizes(config_, obs_dim, action_count), rng_);
+  target_ = online_;
+  grad_ = Eigen::VectorXf::Zero(online_.param_count());
+  adam_ = Adam({ParamBlock{online_.params().data(), grad_.data(), online_.param_count()}},
+               AdamConfig{static_cast<float>(config_.learning_rate), static_cast<float>(config_.adam_beta1),
+                          static_cast<float>(config_.adam_beta2), static_cast<float>(config_.adam_eps)});
+  replay_ = ReplayBuffer(config_.buffer_size, obs_dim);
+  batch_ = ReplayBatch(obs_dim, config_.batch_size);
+  grad_out_ = Eigen::MatrixXf::Zero(action_count, config_.batch_size);
+  td_diff_ = Eigen::VectorXf::Zero(config_.batch_size);
+  td_grad_ = Eigen::VectorXf::Zero(config_.batch_size);
+  act_input_ = Eigen::MatrixXf::Zero(obs_dim, 1);
+  probs_.resize(static_cast<size_t>(action_count));
+}
+
+const Eigen::MatrixXf& Dqn::q_of(const std::vector<float>& obs) const {
+  if (static_cast<int>(obs.size()) != obs_dim_) {
+    throw ConfigError("dqn: observation has " + std::to_string(obs.size()) + " values, expected " +
+                      std::to_string(obs_dim_));
+  }
+  act_input_.col(0) = Eigen::Map<const Eigen::VectorXf>(obs.data(), obs_dim_);
+  return online_.forward(act_input_, act_ws_);
+}
+
+std::vector<float> Dqn::q_values(const std::vector<float>& obs) const {
+  const Eigen::MatrixXf& q = q_of(obs);
+  return {q.data(), q.data() + q.size()};
+}
+
+int Dqn::act_greedy(const std::vector<float>& obs) const { return argmax_column(q_of(obs), 0); }
+
+double Dqn::epsilon() const {
+  if (config_.epsilon_decay_steps <= 0) return config_.epsilon_end;
+  const double frac = std::min(1.0, static_cast<double>(steps_) / config_.epsilon_decay_steps);
+  return config_.epsilon_start + frac * (config_.epsilon_end - config_.epsilon_start);
+}
+
+int Dqn::act(const std::vector<float>& obs) {
+  const Eigen::MatrixXf& q = q_of(obs);
+  if (config_.exploration == "epsilon_greedy") {
+    if (uniform01(rng_) < epsilon()) return static_cast<int>(uniform_index(rng_, action_count_));
+    return argmax_column(q, 0);
+  }
+  // softmax(Q*T): subtracting max Q first keeps exp() finite at T in the thousands.
+  const int best = argmax_column(q, 0);
+  double total = 0.0;
+  for (int a = 0; a < action_count_; ++a) {
+    probs_[static_cast<size_t>(a)] = std::exp(config_.temperature * (static_cast<double>(q(a, 0)) - q(best, 0)));
+    total += probs_[static_cast<size_t>(a)];
+  }
+  double u = uniform01(rng_) * total;
+  for (int a = 0; a < action_count_; ++a) {
+    u -= probs_[static_cast<size_t>(a)];
+    if (u < 0.0) return a;
+  }
+  return best;  // u landed on the rounding residue
+}
+
+float Dqn::update_once() {
+  replay_.sample(rng_, batch_);
+  const auto gamma = static_cast<float>(config_.gamma);
+  const Eigen::Index n = batch_.size();
+
+  // TD target from the target network: r + gamma * max_a' Q_target(s', a') unless terminated.
+  const Eigen::MatrixXf& q_next = target_.forward(batch_.next_obs, target_ws_);
+  for (Eigen::Index b = 0; b < n; ++b) {
+    td_diff_(b) = -(batch_.rewards(b) + gamma * (1.0f - batch_.dones(b)) * q_next.col(b).maxCoeff());
+  }
+
+  const Eigen::MatrixXf& q = online_.forward(batch_.obs, online_ws_);
+  for (Eigen::Index b = 0; b < n; ++b) td_diff_(b) += q(batch_.actions(b), b);
+  const float loss = smooth_l1(td_diff_, static_cast<float>(config_.huber_delta), td_grad_);
+
+  // Only the taken action's Q gets a gradient.
+  grad_out_.setZero();
+  for (Eigen::Index b = 0; b < n; ++b) grad_out_(batch_.actions(b), b) = td_grad_(b);
+  online_.backward(grad_out_, online_ws_, grad_.data());
+
+  if (config_.max_grad_norm > 0.0) {
+    const float norm = grad_.norm();
+    if (norm > config_.max_grad_norm) grad_ *= static_cast<float>(config_.max_grad_norm) / norm;
+  }
+  adam_.step();
+  ++updates_;
+  return loss;
+}
+
+void Dqn::sync_target() {
+  if (config_.tau >= 1.0) {
+    target_.params() = online_.params();
+  } else {
+    const auto tau = static_cast<float>(config_.tau);
+    target_.params() = tau * online_.params() + (1.0f - tau) * target_.params();
+  }
+}
+
+std::optional<float> Dqn::observe(const std::vector<float>& obs, int action, double reward,
+                                  const std::vector<float>& next_obs, bool terminated) {
+  if (action < 0 || action >= action_count_) {
+    throw ConfigError("dqn: action " + std::to_string(action) + " is not in [0, " + std::to_string(action_count_) + ")");
+  }
+  replay_.add(obs, action, static_cast<float>(reward), next_obs, terminated);
+  ++steps_;
+  std::optional<float> loss;
+  if (steps_ > config_.learning_starts) {
+    if (steps_ % config_.train_every == 0) loss = update_once();
+    if (steps_ % config_.target_update_every == 0) sync_target();
+  }
+  return loss;
+}
+
+nlohmann::json Dqn::checkpoint() const {
+  const auto count = static_cast<size_t>(online_.param_count());
+  return {{"learner", "dqn"},
+          {"config", to_json(config_)},
+          {"obs_dim", obs_dim_},
+          {"actions", action_count_},
+          {"online", floats_to_base64(online_.params().data(), count)},
+          {"target", floats_to_base64(target_.params().data(), count)},
+          {"adam", adam_.state()},
+          {"rng", rng_state(rng_)},
+          {"steps", steps_},
+          {"updates", updates_},
+          {"replay", replay_.to_json()}};
+}
+
+void Dqn::restore(const nlohmann::json& state) {
+  try {
+    if (state.at("learner") != "dqn") throw ConfigError("checkpoint.learner: " + state.at("learner").dump() + " is not \"dqn\"");
+    if (state.at("obs_dim").get<int>() != obs_dim_ || state.at("actions").get<int>() != action_count_) {
+      throw ConfigError("checkpoint: obs_dim " + state.at("obs_dim").dump() + " / actions " + state.at("actions").dump() +
+                        " do not match this run's " + std::to_string(obs_dim_) + " / " + std::to_string(action_count_));
+    }
+    const auto count = static_cast<size_t>(online_.param_count());
+    base64_to_floats(state.at("online").get<std::string>(), online_.params().data(), count, "checkpoint.online");
+    base64_to_floats(state.at("target").get<std::string>(), target_.params().data(), count, "checkpoint.target");
+    adam_.restore(state.at("adam"));
+    rng_restore(rng_, state.at("rng").get<std::string>());
+    steps_ = state.at("steps").get<int64_t>();
+    updates_ = state.at("updates").get<int64_t>();
+    replay_.restore(state.at("replay"));
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError(std::string("checkpoint: malformed dqn state: ") + e.what());
+  }
+}
+
+nlohmann::json Dqn::policy() const {
+  return {{"learner", "dqn"}, {"obs_dim", obs_dim_}, {"actions", action_count_}, {"network", online_.to_json()}};
+}
+
+int Dqn::policy_act(const nlohmann::json& policy, const std::vector<float>& obs) { return DqnPolicy(policy).act(obs); }
+
+DqnPolicy::DqnPolicy(const nlohmann::json& policy) {
+  if (!policy.is_object() || policy.value("learner", "") != "dqn" || !policy.contains("network")) {
+    throw ConfigError("policy: not a dqn policy (expected {\"learner\":\"dqn\",\"network\":...})");
+  }
+  net_ = Mlp::from_json(policy.at("network"));
+}
+
+int DqnPolicy::act(const std::vector<float>& obs) const {
+  if (static_cast<int>(obs.size()) != net_.input_size()) {
+    throw ConfigError("policy: observation has " + std::to_string(obs.size()) + " values, the network takes " +
+                      std::to_string(net_.input_size()));
+  }
+  const Eigen::Map<const Eigen::MatrixXf> x(obs.data(), net_.input_size(), 1);
+  return argmax_column(net_.forward(x, ws_), 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The training loop
+// ---------------------------------------------------------------------------------------------
+
+void train_dqn(Env& env, const DqnConfig& config, uint64_t seed, TrainContext& ctx, const nlohmann::json* resume_from) {
+  const EnvSpec& spec = env.spec();
+  Dqn agent(config, spec.obs_dim, spec.action_count, seed);
+  int64_t total_steps = 0;
+  int64_t episodes = 0;
+  // The reward window spans episodes (seed 002 plots it per epoch): a ring of the last N rewards.
+  std::vector<double> window;
+  size_t window_next = 0;
+
+  auto state = [&] {
+    std::vector<double> ordered;  // oldest first, so a restore can refill the ring in order
+    for (size_t i = 0; i < window.size(); ++i) ordered.push_back(window[(window_next + i) % window.size()]);
+    return nlohmann::json{{"learner", "dqn"},
+                          {"agent", agent.checkpoint()},
+                          {"loop", {{"total_steps", total_steps}, {"episodes", episodes}, {"reward_window", ordered}}}};
+  };
+
+  if (resume_from != nullptr) {
+    try {
+      agent.restore(resume_from->at("agent"));
+      const auto& loop = resume_from->at("loop");
+      total_steps = loop.at("total_steps").get<int64_t>();
+      episodes = loop.at("episodes").get<int64_t>();
+      window = loop.at("reward_window").get<std::vector<double>>();
+      if (window.size() > static_cast<size_t>(config.reward_window)) {
+        window.erase(window.begin(), window.end() - config.reward_window);
+      }
+      window_next = 0;
+    } catch (const nlohmann::json::exception& e) {
+      throw ConfigError(std::string("checkpoint: malformed training state: ") + e.what());
+    }
+  }
+
+  while (!ctx.should_stop(total_steps, episodes)) {
+    std::vector<float> obs = env.reset();
+    EpisodeStats stats;
+    stats.episode = episodes;
+    double loss_sum = 0.0;
+    int64_t loss_count = 0;
+    bool finished = false;
+
+    while (!ctx.should_stop(total_steps, episodes)) {
+      const int action = agent.act(obs);
+      StepResult result = env.step(action);
+      ++total_steps;
+      ++stats.steps;
+      stats.episode_return += result.reward;
+      if (result.fell) ++stats.falls;
+      if (window.size() < static_cast<size_t>(config.reward_window)) {
+        window.push_back(result.reward);
+      } else {
+        window[window_next] = result.reward;
+        window_next = (window_next + 1) % window.size();
+      }
+
+      if (const auto loss = agent.observe(obs, action, result.reward, result.obs, result.terminated)) {
+        loss_sum += *loss;
+        ++loss_count;
+      }
+      obs = std::move(result.obs);
+      if (result.terminated || result.truncated) {
+        finished = true;
+        break;
+      }
+    }
+    if (!finished) break;  // budget spent mid-episode
+
+    ++episodes;
+    stats.total_steps = total_steps;
+    double window_sum = 0.0;
+    for (double r : window) window_sum += r;
+    stats.reward_window = window.empty() ? 0.0 : window_sum / static_cast<double>(window.size());
+    stats.extra = {{"updates", agent.updates()}};
+    if (loss_count > 0) stats.extra["losses/td_loss"] = loss_sum / static_cast<double>(loss_count);
+    if (config.exploration == "epsilon_greedy") stats.extra["charts/epsilon"] = agent.epsilon();
+    ctx.on_episode(stats);
+    if (episodes % config.checkpoint_every_episodes == 0) ctx.save_checkpoint(state());
+  }
+  ctx.save_checkpoint(state());
+  ctx.save_policy(agent.policy());
+}
+
+}  // namespace gaitlab::host

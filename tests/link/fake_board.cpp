@@ -1,0 +1,169 @@
+#include "fake_board.hpp"
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+namespace gaitlab::test {
+
+namespace proto = gaitlab::proto;
+using Clock = std::chrono::steady_clock;
+
+FakeBoard::FakeBoard(int fd, bool is_socket, const BoardScript& script)
+    : fd_(fd), is_socket_(is_socket), script_(script), thread_([this] { run(); }) {}
+
+FakeBoard::~FakeBoard() {
+  stop_ = true;
+  thread_.join();
+}
+
+void FakeBoard::send_bytes(const uint8_t* data, size_t len) {
+  std::lock_guard<std::mutex> lock(write_mutex_);
+  size_t done = 0;
+  while (done < len) {
+    const ssize_t n = is_socket_ ? ::send(fd_, data + done, len - done, MSG_NOSIGNAL)
+                                 : ::write(fd_, data + done, len - done);
+    if (n <= 0) return;  // the host went away; the test's assertions will say so
+    done += static_cast<size_t>(n);
+  }
+}
+
+template <typename T>
+void FakeBoard::send(const T& msg) {
+  uint8_t buf[proto::kMaxWireFrame];
+  size_t n = 0;
+  {
+    std::lock_guard<std::mutex> lock(write_mutex_);
+    n = tx_.write(msg, buf, sizeof buf);
+  }
+  send_bytes(buf, n);
+}
+
+void FakeBoard::send_fault(proto::FaultCode code) { send(proto::Fault{code, 0}); }
+
+void FakeBoard::run() {
+  Clock::time_point next_heartbeat = Clock::now();
+  const Clock::time_point start = Clock::now();
+  uint8_t buf[256];
+  while (!stop_) {
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, 5) > 0 && (p.revents & POLLIN)) {
+      const ssize_t n = ::read(fd_, buf, sizeof buf);
+      for (ssize_t i = 0; i < n; ++i)
+        if (rx_.push(buf[i])) handle(rx_.frame());
+    }
+    const Clock::time_point now = Clock::now();
+    if (session_) {
+      const long long gap =
+          std::chrono::duration_cast<std::chrono::milliseconds>(now - last_host_frame_).count();
+      if (gap > longest_host_gap_ms) longest_host_gap_ms = gap;
+    }
+    if (script_.heartbeats && !mute_heartbeats && now >= next_heartbeat) {
+      proto::Heartbeat hb{};
+      hb.state = session_ ? proto::NodeState::Ready : proto::NodeState::NoSession;
+      hb.bad_frames = rx_.counters().bad_frames();
+      hb.uptime_ms = static_cast<uint32_t>(
+          std::chrono::duration_cast<std::chrono::milliseconds>(now - start).count());
+      send(hb);
+      next_heartbeat = now + script_.heartbeat_period;
+    }
+  }
+}
+
+void FakeBoard::handle(const proto::Frame& frame) {
+  last_host_frame_ = Clock::now();
+  switch (frame.header.type) {
+    case proto::MsgType::Hello: {
+      proto::Hello hello{};
+      if (!proto::decode_frame(frame, hello)) return;
+      ++hellos;
+      if (script_.hello == HelloReply::Silent) return;
+      if (script_.hello == HelloReply::VersionNack) {
+        send(proto::Nack{frame.header.seq, proto::MsgType::Hello, proto::Status::VersionMismatch,
+                         script_.nack_version, hello.protocol_version, script_.nack_schema,
+                         hello.schema_hash});
+        return;
+      }
+      proto::Capabilities caps{};
+      caps.protocol_version = proto::kProtocolVersion;
+      caps.schema_hash = proto::kSchemaHash;
+      caps.robot = proto::RobotKind::Mega;
+      caps.fw_major = 1;
+      caps.fw_minor = 4;
+      caps.sensor = proto::SensorKind::Adxl345;
+      caps.accel_lsb_per_g = 256;
+      caps.heartbeat_timeout_ms = script_.heartbeat_timeout_ms;
+      caps.nonce_echo = script_.hello == HelloReply::WrongNonce ? hello.nonce ^ 0x5a5a5a5au : hello.nonce;
+      caps.joint_count = 4;
+      for (uint8_t j = 0; j < 4; ++j) caps.joints[j] = {proto::JointKind::StepperSteps, -1024, 1024};
+      send(caps);
+      session_ = true;
+      return;
+    }
+    case proto::MsgType::Heartbeat:
+      ++host_heartbeats;
+      return;
+    case proto::MsgType::JointCommand: {
+      proto::JointCommand cmd{};
+      if (!proto::decode_frame(frame, cmd)) return;
+      ++commands;
+      if (cmd.count == 0) {
+        send(proto::Nack{frame.header.seq, proto::MsgType::JointCommand,
+                         proto::Status::BadJointCount, 0, 0, 0, 0});
+        return;
+      }
+      proto::SensorSample s{};
+      s.accel_raw[2] = 256;  // 1 g down
+      s.accel_lsb_per_g = 256;
+      s.joint_count = cmd.count;
+      for (uint8_t j = 0; j < cmd.count; ++j) s.positions[j] = cmd.targets[j];
+      s.flags = proto::kSampleMoved;
+      if (script_.stale_sample_first) {
+        proto::SensorSample stale = s;
+        stale.sample_counter = 999;
+        stale.command_seq = static_cast<uint8_t>(frame.header.seq + 1);
+        send(stale);
+      }
+      if (script_.garbage_before_sample) {
+        const uint8_t garbage[] = {0x05, 0xde, 0xad, 0xbe, 0x00, 0x41, 0x42, 0x00, 0xff, 0x13, 0x37};
+        send_bytes(garbage, sizeof garbage);
+        const uint8_t end[] = {0x00};
+        send_bytes(end, 1);
+      }
+      s.sample_counter = ++sample_counter_;
+      s.device_time_us = sample_counter_ * 10000u;
+      s.command_seq = frame.header.seq;
+      send(s);
+      return;
+    }
+    case proto::MsgType::ConfigGet: {
+      proto::ConfigGet get{};
+      if (!proto::decode_frame(frame, get)) return;
+      const bool known = get.key == proto::ConfigKey::HeartbeatTimeoutMs;
+      send(proto::ConfigValue{get.key, known ? proto::Status::Ok : proto::Status::UnknownKey,
+                              known ? int32_t(script_.heartbeat_timeout_ms) : 0});
+      return;
+    }
+    case proto::MsgType::ConfigSet: {
+      proto::ConfigSet set{};
+      if (!proto::decode_frame(frame, set)) return;
+      const bool ok = set.key == proto::ConfigKey::HeartbeatTimeoutMs && set.value >= 50 &&
+                      set.value <= 5000;
+      if (ok) script_.heartbeat_timeout_ms = static_cast<uint16_t>(set.value);
+      send(proto::ConfigValue{set.key, ok ? proto::Status::Ok : proto::Status::BadValue,
+                              int32_t(script_.heartbeat_timeout_ms)});
+      return;
+    }
+    case proto::MsgType::Estop:
+      ++estops;
+      return;
+    case proto::MsgType::ClearEstop:
+      ++clear_estops;
+      send(proto::Ack{frame.header.seq, proto::MsgType::ClearEstop, proto::Status::Ok});
+      return;
+    default:
+      return;
+  }
+}
+
+}  // namespace gaitlab::test

@@ -1,0 +1,215 @@
+// The session against the real node core (firmware/core) running behind a pty, so the host and
+// the board agree on the wire, the handshake and the watchdog, not just on the fake's reading.
+#include <fcntl.h>
+#include <poll.h>
+#include <pty.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <thread>
+
+#include "firmware/core/node.hpp"
+#include "host/link/session.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+using gaitlab::host::LinkError;
+using gaitlab::host::Session;
+using gaitlab::host::SessionOptions;
+namespace proto = gaitlab::proto;
+namespace node = gaitlab::node;
+using Clock = std::chrono::steady_clock;
+
+// A board whose UART is a pty master, whose joints arrive after duration_ms, and whose
+// accelerometer reads 1 g up.
+class PtyHal final : public node::Hal {
+ public:
+  explicit PtyHal(int fd) : fd_(fd), start_(Clock::now()) {}
+  size_t serial_read(uint8_t* buf, size_t cap) override {
+    const ssize_t n = ::read(fd_, buf, cap);
+    return n > 0 ? static_cast<size_t>(n) : 0;
+  }
+  size_t serial_write(const uint8_t* data, size_t len) override {
+    const ssize_t n = ::write(fd_, data, len);
+    return n > 0 ? static_cast<size_t>(n) : 0;
+  }
+  uint32_t micros() override {
+    return static_cast<uint32_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - start_).count());
+  }
+  void joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) override {
+    for (uint8_t i = 0; i < count && i < 8; ++i) positions_[i] = targets[i];
+    busy_until_ = Clock::now() + std::chrono::milliseconds(duration_ms);
+  }
+  bool joints_busy() override { return Clock::now() < busy_until_; }
+  void joints_read(int16_t* positions, uint8_t count) override {
+    for (uint8_t i = 0; i < count && i < 8; ++i) positions[i] = positions_[i];
+  }
+  void joints_stop() override { busy_until_ = Clock::now(); }
+  bool accel_read(int16_t raw[3]) override {
+    raw[0] = 0;
+    raw[1] = 0;
+    raw[2] = 256;
+    return true;
+  }
+  void on_event(node::Event event, uint16_t) override {
+    if (event == node::Event::LinkTimeout) ++link_timeouts;
+    if (event == node::Event::SessionStarted) ++sessions;
+  }
+  std::atomic<int> link_timeouts{0};
+  std::atomic<int> sessions{0};
+
+ private:
+  int fd_;
+  Clock::time_point start_;
+  Clock::time_point busy_until_{};
+  int16_t positions_[8] = {};
+};
+
+node::BoardInfo mega_info() {
+  node::BoardInfo info{};
+  info.robot = proto::RobotKind::Mega;
+  info.fw_major = 0;
+  info.fw_minor = 3;
+  info.sensor = proto::SensorKind::Adxl345;
+  info.accel_lsb_per_g = 256;
+  info.up_axis = 2;
+  info.up_sign = 1;
+  info.joint_count = 2;
+  for (uint8_t j = 0; j < 2; ++j) info.joints[j] = {proto::JointKind::StepperSteps, -2048, 2048};
+  return info;
+}
+
+// The node's main loop on a thread, over the master side of a raw pty.
+struct NodeBench {
+  int master = -1;
+  int slave = -1;
+  std::string name;
+  std::unique_ptr<PtyHal> hal;
+  std::unique_ptr<node::Node> board;
+  std::atomic<bool> stop{false};
+  std::thread loop;
+
+  NodeBench() {
+    char buf[128];
+    REQUIRE(openpty(&master, &slave, buf, nullptr, nullptr) == 0);
+    name = buf;
+    termios tio{};
+    REQUIRE(tcgetattr(slave, &tio) == 0);
+    cfmakeraw(&tio);
+    REQUIRE(tcsetattr(slave, TCSANOW, &tio) == 0);
+    REQUIRE(::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK) == 0);
+    hal = std::make_unique<PtyHal>(master);
+    start();
+  }
+  ~NodeBench() {
+    halt();
+    ::close(master);
+    ::close(slave);
+  }
+  void start() {
+    board = std::make_unique<node::Node>(*hal, mega_info());
+    stop = false;
+    loop = std::thread([this] {
+      while (!stop) {
+        board->poll();
+        pollfd p{master, POLLIN, 0};
+        (void)::poll(&p, 1, 1);
+      }
+    });
+  }
+  void halt() {
+    stop = true;
+    loop.join();
+  }
+  // A reset: the node comes back in NoSession with its state forgotten, on the same port.
+  void restart() {
+    halt();
+    start();
+  }
+};
+
+SessionOptions quick_options() {
+  SessionOptions o;
+  o.first_heartbeat_wait = 500ms;
+  o.hello_timeout = 200ms;
+  o.command_timeout = 500ms;
+  return o;
+}
+
+proto::JointCommand move_to(int16_t a, int16_t b, uint16_t duration_ms = 0) {
+  proto::JointCommand cmd{};
+  cmd.mode = proto::CommandMode::AbsoluteSteps;
+  cmd.duration_ms = duration_ms;
+  cmd.count = 2;
+  cmd.targets[0] = a;
+  cmd.targets[1] = b;
+  return cmd;
+}
+
+}  // namespace
+
+TEST_CASE("the real node core handshakes and answers a command with its sample", "[link][node]") {
+  NodeBench bench;
+  auto session = Session::open(gaitlab::host::open_transport(bench.name), quick_options());
+  CHECK(session->capabilities().robot == proto::RobotKind::Mega);
+  CHECK(session->capabilities().joint_count == 2);
+  CHECK(session->capabilities().fw_minor == 3);
+  const gaitlab::host::RobotSample s = session->command(move_to(120, -300, 30));
+  CHECK(s.positions == std::vector<int16_t>{120, -300});
+  CHECK(s.accel_g[2] == Approx(1.0));
+  CHECK_FALSE(s.estopped());
+  CHECK(session->stats().last_rtt_ms >= 25.0);  // the sample waits for the 30 ms move
+}
+
+TEST_CASE("the node's watchdog stays quiet while the host idles for 600 ms", "[link][node]") {
+  NodeBench bench;
+  auto session = Session::open(gaitlab::host::open_transport(bench.name), quick_options());
+  (void)session->command(move_to(10, 10));
+  std::this_thread::sleep_for(600ms);  // the idle caller under test, not a synchronisation
+  CHECK(bench.hal->link_timeouts == 0);
+  CHECK(session->alive());
+  CHECK(session->command(move_to(20, 20)).positions == std::vector<int16_t>{20, 20});
+  CHECK(session->stats().reconnects == 0);
+}
+
+TEST_CASE("stop latches the node's e-stop and resume clears it", "[link][node]") {
+  NodeBench bench;
+  auto session = Session::open(gaitlab::host::open_transport(bench.name), quick_options());
+  (void)session->command(move_to(50, 50));
+  session->stop();
+  const gaitlab::host::RobotSample stopped = session->command(move_to(400, 400));
+  CHECK(stopped.estopped());
+  CHECK(stopped.positions == std::vector<int16_t>{50, 50});
+  session->resume();
+  const gaitlab::host::RobotSample moved = session->command(move_to(400, 400));
+  CHECK_FALSE(moved.estopped());
+  CHECK(moved.positions == std::vector<int16_t>{400, 400});
+}
+
+TEST_CASE("config round-trips through the real node and a bad value is refused", "[link][node]") {
+  NodeBench bench;
+  auto session = Session::open(gaitlab::host::open_transport(bench.name), quick_options());
+  const int32_t before = session->config_get(proto::ConfigKey::HeartbeatTimeoutMs);
+  CHECK(before == session->capabilities().heartbeat_timeout_ms);
+  CHECK(session->config_set(proto::ConfigKey::HeartbeatTimeoutMs, before + 100) == before + 100);
+  CHECK(session->config_get(proto::ConfigKey::HeartbeatTimeoutMs) == before + 100);
+  CHECK_THROWS_AS(session->config_set(proto::ConfigKey::HeartbeatTimeoutMs, 1), LinkError);
+  CHECK(session->config_get(proto::ConfigKey::HeartbeatTimeoutMs) == before + 100);
+}
+
+TEST_CASE("a node that restarts mid-session gets a new handshake and the command succeeds",
+          "[link][node]") {
+  NodeBench bench;
+  auto session = Session::open(gaitlab::host::open_transport(bench.name), quick_options());
+  (void)session->command(move_to(30, 30));
+  bench.restart();
+  const gaitlab::host::RobotSample s = session->command(move_to(60, -60));
+  CHECK(s.positions == std::vector<int16_t>{60, -60});
+  CHECK(session->stats().reconnects == 1);
+  CHECK(bench.hal->sessions == 2);
+}
