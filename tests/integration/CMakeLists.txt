@@ -1,1 +1,7 @@
-# tests/integration: filled by its module's owner
+# hostd and gaitlab-emu as separate processes over real pseudo-terminals.
+gaitlab_add_test(test_hostd LABEL integration
+  SOURCES test_hostd.cpp
+  LIBS nlohmann_json::nlohmann_json Threads::Threads util)
+target_include_directories(test_hostd PRIVATE ${PROJECT_SOURCE_DIR})
+# The programs under test must be built first.
+add_dependencies(test_hostd hostd gaitlab-emu)

@@ -1,0 +1,239 @@
+#include "host/app/commands.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "host/app/train_config.hpp"
+#include "host/env/mega_balance.hpp"
+#include "host/learn/bench.hpp"
+#include "host/learn/config_error.hpp"
+#include "host/learn/dqn.hpp"
+#include "host/run/run_dir.hpp"
+
+namespace gaitlab::host {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void check_backend_flags(const ConnectOptions& c, bool emulate) {
+  if (c.port && emulate) {
+    throw ConfigError("--port " + *c.port + " and --emulate: choose one robot (a port, or the emulator)");
+  }
+  if (c.port && c.in_process) {
+    throw ConfigError("--in-process runs the emulator inside hostd; it cannot go with --port " + *c.port);
+  }
+}
+
+nlohmann::json read_json_file(const fs::path& path, const char* what) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(std::string(what) + " " + path.string() + ": cannot be read");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw ConfigError(std::string(what) + " " + path.string() + ": not valid JSON (" + e.what() + ")");
+  }
+}
+
+nlohmann::json capabilities_json(const proto::Capabilities& c) {
+  nlohmann::json joints = nlohmann::json::array();
+  for (uint8_t i = 0; i < c.joint_count; ++i) {
+    joints.push_back({{"kind", c.joints[i].kind == proto::JointKind::StepperSteps ? "stepper_steps" : "servo_us"},
+                      {"min", c.joints[i].min},
+                      {"max", c.joints[i].max}});
+  }
+  char schema[16];
+  std::snprintf(schema, sizeof schema, "0x%08x", static_cast<unsigned>(c.schema_hash));
+  const char* sensor = c.sensor == proto::SensorKind::Adxl345   ? "adxl345"
+                       : c.sensor == proto::SensorKind::Mpu6050 ? "mpu6050"
+                                                                : "none";
+  return {{"robot", proto::robot_kind_name(c.robot)},
+          {"firmware_version", std::to_string(c.fw_major) + "." + std::to_string(c.fw_minor) + "." +
+                                   std::to_string(c.fw_patch)},
+          {"protocol_version", c.protocol_version},
+          {"schema_hash", schema},
+          {"reset_cause", c.reset_cause},
+          {"sensor", sensor},
+          {"accel_lsb_per_g", c.accel_lsb_per_g},
+          {"heartbeat_timeout_ms", c.heartbeat_timeout_ms},
+          {"joint_count", c.joint_count},
+          {"joints", joints}};
+}
+
+nlohmann::json sample_json(const RobotSample& s) {
+  return {{"counter", s.counter},
+          {"device_time_s", s.device_time_s},
+          {"accel_g", s.accel_g},
+          {"positions", s.positions},
+          {"flags", s.flags}};
+}
+
+}  // namespace
+
+int run_train(const TrainArgs& args) {
+  check_backend_flags(args.connect, args.emulate);
+  TrainConfig config;
+  uint64_t seed = args.seed;
+  std::optional<RunDir> run;
+  std::optional<nlohmann::json> checkpoint;
+  if (args.resume) {
+    run.emplace(RunDir::open(*args.resume));
+    const nlohmann::json saved = run->read_config();
+    config = train_config_from_json(saved);
+    seed = saved.at("run").value("seed", args.seed);
+    checkpoint = run->read_checkpoint();
+    if (!checkpoint) throw std::runtime_error(args.resume->string() + " has no checkpoint to resume from");
+  } else {
+    config = load_train_config(args.config_file, args.preset);
+    config.robot = args.robot;
+    config.learner = args.learner;
+    run.emplace(RunDir::create(args.runs_root, make_run_id(config.task, config.learner, seed)));
+  }
+
+  ConnectOptions connect = args.connect;
+  connect.robot = config.robot;
+  connect.seed = seed;
+  connect.emulator_events = run->path() / "emulator.jsonl";
+
+  nlohmann::json saved = to_json(config);
+  saved["run"] = {{"seed", seed},
+                  {"port", connect.port ? *connect.port : ""},
+                  {"backend", connect.port ? "port" : (connect.in_process ? "emulator-in-process" : "emulator-pty")},
+                  {"budget", {{"steps", args.budget.steps}, {"episodes", args.budget.episodes}, {"minutes", args.budget.minutes}}}};
+  if (!args.resume) run->write_config(saved);
+
+  install_stop_handlers();
+  Connection conn = connect_robot(connect);
+  MegaBalanceTask task(*conn.robot, config.task_config);
+
+  FILE* progress = args.quiet ? nullptr : stderr;
+  if (progress) {
+    std::fprintf(progress, "hostd: training %s on %s (%s), run %s\n", config.learner.c_str(),
+                 conn.robot->describe().c_str(), backend_name(conn.backend), run->path().c_str());
+  }
+  RunContext ctx(*run, args.budget, progress);
+  train_dqn(task, config.dqn, seed, ctx, checkpoint ? &*checkpoint : nullptr);
+  conn.robot->stop();
+  if (progress && ::isatty(::fileno(progress))) std::fputc('\n', progress);
+
+  std::string plot_error;
+  const bool plotted = plot_curve(run->log_path(), run->curve_path(),
+                                  run->path().filename().string(), &plot_error);
+  if (!plotted) std::fprintf(stderr, "hostd: no curve: %s\n", plot_error.c_str());
+
+  const auto log = run->read_log();
+  std::printf("run: %s\n", run->path().c_str());
+  std::printf("stopped: %s\n", ctx.stop_reason());
+  std::printf("episodes: %zu\n", log.size());
+  if (!log.empty()) {
+    std::printf("total_steps: %lld\n", static_cast<long long>(log.back().value("total_steps", 0LL)));
+    std::printf("reward_window_first: %.4f\n", log.front().value("reward_window", 0.0));
+    std::printf("reward_window_last: %.4f\n", log.back().value("reward_window", 0.0));
+  }
+  std::printf("policy: %s\n", run->policy_path().c_str());
+  if (plotted) std::printf("curve: %s\n", run->curve_path().c_str());
+  return kExitOk;
+}
+
+int run_eval(const EvalArgs& args) {
+  check_backend_flags(args.connect, args.emulate);
+  const nlohmann::json policy = read_json_file(args.policy, "policy");
+  MegaBalanceConfig task_config;
+  const fs::path sibling = args.policy.parent_path() / "config.json";
+  if (args.config_file) {
+    task_config = load_train_config(args.config_file, std::nullopt).task_config;
+  } else if (fs::exists(sibling)) {
+    task_config = train_config_from_json(read_json_file(sibling, "config")).task_config;
+  }
+  ConnectOptions connect = args.connect;
+  connect.seed = args.seed;
+  install_stop_handlers();
+  Connection conn = connect_robot(connect);
+  MegaBalanceTask task(*conn.robot, task_config);
+
+  double total_return = 0.0;
+  double total_reward = 0.0;
+  int64_t steps = 0;
+  int64_t falls = 0;
+  int episodes = 0;
+  for (; episodes < args.episodes && !stop_requested().load(); ++episodes) {
+    std::vector<float> obs = task.reset();
+    double ret = 0.0;
+    for (;;) {
+      const StepResult r = task.step(Dqn::policy_act(policy, obs));
+      ret += r.reward;
+      total_reward += r.reward;
+      ++steps;
+      falls += r.fell ? 1 : 0;
+      obs = r.obs;
+      if (r.terminated || r.truncated || stop_requested().load()) break;
+    }
+    total_return += ret;
+  }
+  conn.robot->stop();
+  const nlohmann::json result = {{"episodes", episodes},
+                                 {"steps", steps},
+                                 {"mean_return", episodes ? total_return / episodes : 0.0},
+                                 {"mean_reward", steps ? total_reward / static_cast<double>(steps) : 0.0},
+                                 {"falls", falls},
+                                 {"robot", conn.robot->describe()}};
+  std::printf("%s\n", result.dump().c_str());
+  return kExitOk;
+}
+
+int run_probe(const ProbeArgs& args) {
+  SessionOptions options;
+  // The whole probe fits in the timeout: half waiting for the first heartbeat (the board may be
+  // resetting), the rest for three HELLOs.
+  options.first_heartbeat_wait = std::chrono::milliseconds(args.timeout_ms / 2);
+  options.hello_attempts = 3;
+  options.hello_timeout = std::chrono::milliseconds(std::max(1, args.timeout_ms / 6));
+  options.reconnect = false;
+  std::unique_ptr<Session> session;
+  try {
+    session = Session::open_port(args.port, args.baud, options);
+  } catch (const LinkError& e) {
+    std::fprintf(stderr, "hostd probe: %s\n", e.what());
+    return kExitFailure;
+  }
+  proto::JointCommand nothing{};
+  nothing.mode = proto::CommandMode::RelativeSteps;
+  nothing.count = session->capabilities().joint_count;
+  const RobotSample sample = session->command(nothing);
+  const auto caps = capabilities_json(session->capabilities());
+  if (args.json) {
+    std::printf("%s\n", nlohmann::json({{"port", args.port}, {"capabilities", caps}, {"sample", sample_json(sample)}})
+                            .dump()
+                            .c_str());
+    return kExitOk;
+  }
+  std::printf("port: %s\n", session->describe().c_str());
+  std::printf("robot: %s\n", caps["robot"].get<std::string>().c_str());
+  std::printf("firmware: %s\n", caps["firmware_version"].get<std::string>().c_str());
+  std::printf("protocol: v%d schema %s\n", caps["protocol_version"].get<int>(),
+              caps["schema_hash"].get<std::string>().c_str());
+  std::printf("reset cause: 0x%02x\n", caps["reset_cause"].get<int>());
+  std::printf("sensor: %s (%d LSB/g)\n", caps["sensor"].get<std::string>().c_str(),
+              caps["accel_lsb_per_g"].get<int>());
+  std::printf("heartbeat timeout: %d ms\n", caps["heartbeat_timeout_ms"].get<int>());
+  std::printf("joints: %d\n", caps["joint_count"].get<int>());
+  for (const auto& j : caps["joints"]) {
+    std::printf("  %s %d..%d\n", j["kind"].get<std::string>().c_str(), j["min"].get<int>(), j["max"].get<int>());
+  }
+  std::printf("sample: accel_g %.3f %.3f %.3f  positions", sample.accel_g[0], sample.accel_g[1], sample.accel_g[2]);
+  for (auto p : sample.positions) std::printf(" %d", p);
+  std::printf("\n");
+  return kExitOk;
+}
+
+int run_bench(const BenchArgs& args) {
+  if (args.name == "dqn-update") {
+    std::printf("%s\n", bench_dqn_update(args.seconds).dump().c_str());
+    return kExitOk;
+  }
+  throw ConfigError("bench: unknown benchmark '" + args.name + "' (known: dqn-update)");
+}
+
+}  // namespace gaitlab::host

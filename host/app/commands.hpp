@@ -1,0 +1,58 @@
+#pragma once
+// hostd's subcommands, one function each; main.cpp only parses the command line.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "host/app/connect.hpp"
+#include "host/run/run_context.hpp"
+
+namespace gaitlab::host {
+
+constexpr const char* kHostdVersion = "0.1.0";
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+
+struct TrainArgs {
+  std::string robot = "mega";
+  std::string learner = "dqn";
+  ConnectOptions connect;
+  bool emulate = false;
+  Budget budget{3000, 0, 0};
+  uint64_t seed = 1;
+  std::filesystem::path runs_root = "runs";
+  std::optional<std::filesystem::path> config_file;
+  std::optional<std::string> preset;
+  std::optional<std::filesystem::path> resume;
+  bool quiet = false;
+};
+
+struct EvalArgs {
+  std::filesystem::path policy;
+  ConnectOptions connect;
+  bool emulate = false;
+  int episodes = 5;
+  uint64_t seed = 1;
+  std::optional<std::filesystem::path> config_file;
+};
+
+struct ProbeArgs {
+  std::string port;
+  uint32_t baud = kDefaultBaud;
+  int timeout_ms = 3000;
+  bool json = false;
+};
+
+struct BenchArgs {
+  std::string name;
+  double seconds = 3.0;
+};
+
+int run_train(const TrainArgs& args);
+int run_eval(const EvalArgs& args);
+int run_probe(const ProbeArgs& args);
+int run_bench(const BenchArgs& args);
+
+}  // namespace gaitlab::host

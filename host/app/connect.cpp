@@ -1,0 +1,38 @@
+#include "host/app/connect.hpp"
+
+#include "host/app/inprocess_transport.hpp"
+
+namespace gaitlab::host {
+
+const char* backend_name(Backend b) {
+  switch (b) {
+    case Backend::Port: return "port";
+    case Backend::EmulatorPty: return "emulator-pty";
+    case Backend::EmulatorInProcess: return "emulator-in-process";
+  }
+  return "unknown";
+}
+
+Connection connect_robot(const ConnectOptions& options) {
+  Connection c;
+  if (options.port) {
+    c.backend = Backend::Port;
+    c.robot = Session::open_port(*options.port, options.baud, options.session);
+    return c;
+  }
+  if (options.in_process) {
+    c.backend = Backend::EmulatorInProcess;
+    c.robot = Session::open(make_inprocess_transport(options.robot, options.seed), options.session);
+    return c;
+  }
+  c.backend = Backend::EmulatorPty;
+  EmulatorProcessOptions emu;
+  emu.robot = options.robot;
+  emu.seed = options.seed;
+  emu.events_log = options.emulator_events;
+  c.emulator = std::make_unique<EmulatorProcess>(emu);
+  c.robot = Session::open_port(c.emulator->port().string(), options.baud, options.session);
+  return c;
+}
+
+}  // namespace gaitlab::host

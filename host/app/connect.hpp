@@ -1,0 +1,37 @@
+#pragma once
+// One way to reach a robot for every subcommand: a real port, hostd's own emulator over a pty, or
+// the emulator in-process. Whatever the backend, the caller gets a Robot speaking the same protocol.
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "host/app/emulator_process.hpp"
+#include "host/link/session.hpp"
+
+namespace gaitlab::host {
+
+enum class Backend { Port, EmulatorPty, EmulatorInProcess };
+
+struct ConnectOptions {
+  std::optional<std::string> port;  // set => Backend::Port
+  bool in_process = false;          // with no port: the emulator inside hostd instead of over a pty
+  uint32_t baud = kDefaultBaud;
+  std::string robot = "mega";
+  uint64_t seed = 1;                // the emulator's seed
+  std::filesystem::path emulator_events;  // where a spawned gaitlab-emu writes its events
+  SessionOptions session;
+};
+
+struct Connection {
+  Backend backend = Backend::Port;
+  std::unique_ptr<EmulatorProcess> emulator;  // declared first: destroyed after the session
+  std::unique_ptr<Robot> robot;
+};
+
+// Throws LinkError (nothing answers, versions disagree) or std::runtime_error (emulator missing).
+Connection connect_robot(const ConnectOptions& options);
+
+const char* backend_name(Backend b);
+
+}  // namespace gaitlab::host

@@ -1,0 +1,40 @@
+#pragma once
+// hostd's own gaitlab-emu: started on a fresh pty when no --port is given, so training "against the
+// emulator" goes through exactly the serial path a real board uses.
+#include <filesystem>
+#include <string>
+#include <sys/types.h>
+
+namespace gaitlab::host {
+
+struct EmulatorProcessOptions {
+  std::string robot = "mega";
+  uint64_t seed = 1;
+  bool realtime = false;
+  std::filesystem::path events_log;  // gaitlab-emu's JSON events go here; empty = a temp file
+};
+
+class EmulatorProcess {
+ public:
+  // Starts build/bin/gaitlab-emu (found next to hostd) and waits up to 10 s for its "listening"
+  // event. Throws std::runtime_error naming the binary and what it printed.
+  explicit EmulatorProcess(const EmulatorProcessOptions& options);
+  ~EmulatorProcess();
+  EmulatorProcess(const EmulatorProcess&) = delete;
+  EmulatorProcess& operator=(const EmulatorProcess&) = delete;
+
+  // The symlink to the pty's slave end: what --port would be.
+  const std::filesystem::path& port() const { return port_; }
+  const std::filesystem::path& events_log() const { return events_log_; }
+
+ private:
+  pid_t pid_ = -1;
+  std::filesystem::path dir_;
+  std::filesystem::path port_;
+  std::filesystem::path events_log_;
+};
+
+// Directory of the running executable (/proc/self/exe), where the sibling programs live.
+std::filesystem::path bin_dir();
+
+}  // namespace gaitlab::host

@@ -1,0 +1,65 @@
+#include "host/app/inprocess_transport.hpp"
+
+#include <chrono>
+#include <mutex>
+#include <thread>
+
+#include "sim/emu/emulator.hpp"
+
+namespace gaitlab::host {
+
+namespace {
+
+class InProcessTransport final : public Transport {
+ public:
+  InProcessTransport(const std::string& robot, uint64_t seed)
+      : robot_(robot), emulator_(make_options(robot, seed)), last_(Clock::now()) {}
+
+  void write(const uint8_t* data, size_t len) override {
+    std::lock_guard lock(mutex_);
+    emulator_.receive_from_host(data, len);
+  }
+
+  size_t read_some(uint8_t* buf, size_t cap, std::chrono::milliseconds timeout) override {
+    const auto deadline = Clock::now() + timeout;
+    for (;;) {
+      {
+        std::lock_guard lock(mutex_);
+        const auto now = Clock::now();
+        // Lockstep: a command in flight runs to completion inside advance(); idle time follows the
+        // wall clock so that heartbeats and the board's watchdog behave as on the real link.
+        emulator_.advance(std::chrono::duration<double>(now - last_).count());
+        last_ = now;
+        const size_t n = emulator_.take_for_host(buf, cap);
+        if (n > 0) return n;
+      }
+      if (Clock::now() >= deadline) return 0;
+      // Idle: nothing happens in the emulator until simulated time moves on with the wall clock.
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+
+  std::string describe() const override { return "emulator (in-process, " + robot_ + ")"; }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static sim::EmuOptions make_options(const std::string& robot, uint64_t seed) {
+    sim::EmuOptions o;
+    o.robot = robot;
+    o.seed = seed;
+    return o;
+  }
+
+  std::string robot_;
+  std::mutex mutex_;
+  sim::Emulator emulator_;
+  Clock::time_point last_;
+};
+
+}  // namespace
+
+std::unique_ptr<Transport> make_inprocess_transport(const std::string& robot, uint64_t seed) {
+  return std::make_unique<InProcessTransport>(robot, seed);
+}
+
+}  // namespace gaitlab::host

@@ -1,0 +1,95 @@
+// hostd: trains learners on a robot over a serial port, or on its emulator.
+//   hostd train   --robot mega --learner dqn [--port PATH | --emulate [--in-process]] ...
+//   hostd eval    --policy FILE [--port PATH | --emulate]
+//   hostd probe   --port PATH [--json]
+//   hostd bench   dqn-update
+// Exit codes: 0 done (Ctrl-C included: the run is checkpointed), 1 the robot or the link failed,
+// 2 the command line or a configuration is wrong.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "host/app/commands.hpp"
+#include "host/learn/config_error.hpp"
+#include "host/link/robot.hpp"
+
+int main(int argc, char** argv) {
+  using namespace gaitlab::host;
+  CLI::App app{"hostd: trains walking learners on the gaitlab robots (real boards or their emulators)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("hostd ") + kHostdVersion);
+
+  TrainArgs train;
+  CLI::App* train_cmd = app.add_subcommand("train", "Train a learner on a robot; writes runs/<id>/");
+  train_cmd->add_option("--robot", train.robot, "Robot: mega")->check(CLI::IsMember({"mega"}));
+  train_cmd->add_option("--learner", train.learner, "Learner: dqn")->check(CLI::IsMember({"dqn"}));
+  train_cmd->add_option("--port", train.connect.port,
+                        "Serial device (/dev/ttyUSB0), pty, or tcp://host:port; omit to emulate");
+  train_cmd->add_flag("--emulate", train.emulate, "Train on the emulator (the default without --port)");
+  train_cmd->add_flag("--in-process", train.connect.in_process,
+                      "With --emulate: run the emulator inside hostd instead of over a pty");
+  train_cmd->add_option("--baud", train.connect.baud, "Serial baud rate")->capture_default_str();
+  train_cmd->add_option("--steps", train.budget.steps, "Step budget (0: none)")->capture_default_str();
+  train_cmd->add_option("--episodes", train.budget.episodes, "Episode budget (0: none)");
+  train_cmd->add_option("--minutes", train.budget.minutes, "Wall-time budget in minutes (0: none)");
+  train_cmd->add_option("--seed", train.seed, "Seed of the learner and the emulator")->capture_default_str();
+  train_cmd->add_option("--run-dir", train.runs_root, "Where runs/<id>/ go")->capture_default_str();
+  train_cmd->add_option("--config", train.config_file, "JSON config: {preset, task, dqn}");
+  train_cmd->add_option("--preset", train.preset, "Learner preset (dqn: seed002, modern)");
+  train_cmd->add_option("--resume", train.resume, "Continue the run in this directory from its checkpoint");
+  train_cmd->add_flag("--quiet", train.quiet, "No progress output");
+
+  EvalArgs eval;
+  CLI::App* eval_cmd = app.add_subcommand("eval", "Replay a policy.json on a robot, greedily");
+  eval_cmd->add_option("--policy", eval.policy, "policy.json written by hostd train")->required();
+  eval_cmd->add_option("--port", eval.connect.port, "Serial device or tcp://host:port; omit to emulate");
+  eval_cmd->add_flag("--emulate", eval.emulate, "Evaluate on the emulator (the default without --port)");
+  eval_cmd->add_flag("--in-process", eval.connect.in_process, "Emulator inside hostd instead of over a pty");
+  eval_cmd->add_option("--baud", eval.connect.baud, "Serial baud rate")->capture_default_str();
+  eval_cmd->add_option("--episodes", eval.episodes, "Episodes to run")->capture_default_str();
+  eval_cmd->add_option("--seed", eval.seed, "Seed of the emulator")->capture_default_str();
+  eval_cmd->add_option("--config", eval.config_file, "Task config (default: the run's config.json)");
+
+  ProbeArgs probe;
+  CLI::App* probe_cmd = app.add_subcommand("probe", "Handshake with a board, print its capabilities and one sample");
+  probe_cmd->add_option("--port", probe.port, "Serial device, pty or tcp://host:port")->required();
+  probe_cmd->add_option("--baud", probe.baud, "Serial baud rate")->capture_default_str();
+  probe_cmd->add_option("--timeout-ms", probe.timeout_ms, "Give up after this long")->capture_default_str();
+  probe_cmd->add_flag("--json", probe.json, "Print one JSON object instead of text");
+
+  BenchArgs bench;
+  CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmarks; each prints one JSON object");
+  bench_cmd->add_option("name", bench.name, "dqn-update")->required()->check(CLI::IsMember({"dqn-update"}));
+  bench_cmd->add_option("--seconds", bench.seconds, "How long to measure")->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitUsage;
+  }
+
+  try {
+    if (*train_cmd) return run_train(train);
+    if (*eval_cmd) return run_eval(eval);
+    if (*probe_cmd) return run_probe(probe);
+    if (*bench_cmd) return run_bench(bench);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "hostd: %s\n", e.what());
+    return kExitUsage;
+  } catch (const LinkError& e) {
+    std::fprintf(stderr, "hostd: %s\n", e.what());
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hostd: %s\n", e.what());
+    return kExitFailure;
+  }
+  return kExitUsage;
+}

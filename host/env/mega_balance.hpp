@@ -1,0 +1,55 @@
+#pragma once
+// Task `mega-balance`: seed 002's learning problem on the Mega biped. The state is the accelerometer
+// reading and its negation (x, y, z, -x, -y, -z) in g; the 12 actions turn one of the six steppers 10
+// steps one way or the other; the reward punishes a tilt beyond a threshold (the suspended robot cannot
+// really fall, so a large tilt stands for a fall), pays a little for staying in range, and charges a
+// little for standing still, so that leaning on the suspension does not pay.
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "host/env/env.hpp"
+#include "host/link/robot.hpp"
+
+namespace gaitlab::host {
+
+struct MegaBalanceConfig {
+  int step_size = 10;                 // steps per action (seed 002: 10)
+  double tilt_threshold_deg = 12.0;   // tilt beyond this counts as a fall
+  double reward_fall = -1.0;          // "maximum negative reward"
+  double reward_in_range = 0.1;       // "small positive reward" for keeping the tilt in range
+  double reward_still = -0.05;        // "small negative reward" when the robot did not move
+  double still_accel_g = 0.002;       // an accel change below this (and no joint moved) is standing still
+  int up_axis = 0;                    // accelerometer axis that points up when level (seed Table I: x)
+  int episode_steps = 200;            // steps per episode (the seed's "epoch")
+  bool terminate_on_fall = false;     // the seed's robot hangs and carries on after a "fall"
+  bool reset_pose = true;             // reset() drives every joint back to the power-on pose (0)
+};
+
+// Throws ConfigError naming the key and the value for an unknown key or an out-of-range value.
+MegaBalanceConfig mega_balance_config_from_json(const nlohmann::json& j, MegaBalanceConfig base = {});
+nlohmann::json to_json(const MegaBalanceConfig& c);
+
+// Tilt of the sensor's up axis from the measured gravity direction, in degrees (0 = level).
+double tilt_deg(const RobotSample& s, int up_axis);
+
+class MegaBalanceTask : public Env {
+ public:
+  MegaBalanceTask(Robot& robot, const MegaBalanceConfig& config);
+  const EnvSpec& spec() const override { return spec_; }
+  std::vector<float> reset() override;
+  StepResult step(int action) override;
+
+  // Maps an action to (joint, signed steps): actions 0..5 turn joints 0..5 forward, 6..11 backward.
+  static std::pair<int, int> action_to_joint(int action, int step_size);
+
+ private:
+  std::vector<float> observe(const RobotSample& s) const;
+
+  Robot& robot_;
+  MegaBalanceConfig config_;
+  EnvSpec spec_;
+  RobotSample last_;
+  int steps_ = 0;
+};
+
+}  // namespace gaitlab::host

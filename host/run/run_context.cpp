@@ -1,0 +1,89 @@
+#include "host/run/run_context.hpp"
+
+#include <csignal>
+#include <unistd.h>
+
+namespace gaitlab::host {
+
+std::atomic<bool>& stop_requested() {
+  static std::atomic<bool> flag{false};
+  return flag;
+}
+
+namespace {
+extern "C" void on_stop_signal(int) { stop_requested().store(true); }
+}  // namespace
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+RunContext::RunContext(RunDir& run, const Budget& budget, FILE* progress_out)
+    : run_(run),
+      budget_(budget),
+      out_(progress_out),
+      tty_(progress_out && ::isatty(::fileno(progress_out))),
+      start_(std::chrono::steady_clock::now()) {}
+
+double RunContext::wall_s() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+bool RunContext::should_stop(int64_t total_steps, int64_t episodes) const {
+  if (stop_requested().load()) {
+    stop_reason_ = "interrupted";
+  } else if (budget_.steps > 0 && total_steps >= budget_.steps) {
+    stop_reason_ = "steps";
+  } else if (budget_.episodes > 0 && episodes >= budget_.episodes) {
+    stop_reason_ = "episodes";
+  } else if (budget_.minutes > 0 && wall_s() >= budget_.minutes * 60.0) {
+    stop_reason_ = "minutes";
+  } else {
+    return false;
+  }
+  return true;
+}
+
+void RunContext::on_episode(const EpisodeStats& s) {
+  nlohmann::json line = {{"episode", s.episode},
+                         {"episode_return", s.episode_return},
+                         {"steps", s.steps},
+                         {"total_steps", s.total_steps},
+                         {"reward_window", s.reward_window},
+                         {"falls", s.falls},
+                         {"wall_s", wall_s()}};
+  if (s.extra.is_object()) line.update(s.extra);
+  run_.append_log(line);
+  if (episodes_logged_ == 0) first_ = s;
+  last_ = s;
+  ++episodes_logged_;
+  if (!out_) return;
+  if (tty_) {
+    // One redrawn line: a bar over the step budget when there is one.
+    double frac = 0.0;
+    if (budget_.steps > 0) frac = static_cast<double>(s.total_steps) / static_cast<double>(budget_.steps);
+    else if (budget_.episodes > 0) frac = static_cast<double>(s.episode + 1) / static_cast<double>(budget_.episodes);
+    frac = std::min(frac, 1.0);
+    const int width = 30;
+    const int filled = static_cast<int>(frac * width);
+    std::fprintf(out_, "\r[%.*s%*s] %3.0f%%  episode %lld  steps %lld  return %8.2f  window %+.4f ", filled,
+                 "##############################", width - filled, "", frac * 100.0,
+                 static_cast<long long>(s.episode), static_cast<long long>(s.total_steps), s.episode_return,
+                 s.reward_window);
+  } else {
+    std::fprintf(out_, "episode %lld steps %lld return %.3f reward_window %.4f falls %lld wall_s %.1f\n",
+                 static_cast<long long>(s.episode), static_cast<long long>(s.total_steps), s.episode_return,
+                 s.reward_window, static_cast<long long>(s.falls), wall_s());
+  }
+  std::fflush(out_);
+}
+
+void RunContext::save_checkpoint(const nlohmann::json& state) { run_.write_checkpoint(state); }
+
+void RunContext::save_policy(const nlohmann::json& policy) { run_.write_policy(policy); }
+
+}  // namespace gaitlab::host

@@ -1,0 +1,148 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <deque>
+
+#include "host/env/mega_balance.hpp"
+#include "host/learn/config_error.hpp"
+
+using namespace gaitlab;
+using namespace gaitlab::host;
+
+namespace {
+
+// A Mega that answers each command with the next scripted sample and records the commands.
+class ScriptedMega : public Robot {
+ public:
+  ScriptedMega() {
+    caps_.robot = proto::RobotKind::Mega;
+    caps_.joint_count = 6;
+  }
+  const proto::Capabilities& capabilities() const override { return caps_; }
+  RobotSample command(const proto::JointCommand& cmd) override {
+    commands.push_back(cmd);
+    REQUIRE_FALSE(script.empty());
+    RobotSample s = script.front();
+    script.pop_front();
+    return s;
+  }
+  void stop() noexcept override {}
+  void resume() override {}
+  std::string describe() const override { return "scripted mega"; }
+
+  std::deque<RobotSample> script;
+  std::vector<proto::JointCommand> commands;
+  proto::Capabilities caps_{};
+};
+
+RobotSample tilted(double deg, bool moved = true) {
+  RobotSample s;
+  const double r = deg * M_PI / 180.0;
+  s.accel_g = {std::cos(r), std::sin(r), 0.0};
+  s.flags = moved ? proto::kSampleMoved : 0;
+  s.positions.assign(6, 0);
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("the observation is the accelerometer and its negation, in g") {
+  ScriptedMega robot;
+  RobotSample s;
+  s.accel_g = {1.02, -0.07, 0.11};
+  robot.script.push_back(s);
+  MegaBalanceTask task(robot, {});
+  const auto obs = task.reset();
+  REQUIRE(obs.size() == 6);
+  CHECK(obs[0] == Approx(1.02f));
+  CHECK(obs[1] == Approx(-0.07f));
+  CHECK(obs[2] == Approx(0.11f));
+  CHECK(obs[3] == Approx(-1.02f));
+  CHECK(obs[4] == Approx(0.07f));
+  CHECK(obs[5] == Approx(-0.11f));
+  // reset drives the joints home with one absolute command
+  REQUIRE(robot.commands.size() == 1);
+  CHECK(robot.commands[0].mode == proto::CommandMode::AbsoluteSteps);
+  CHECK(robot.commands[0].count == 6);
+}
+
+TEST_CASE("each of the twelve actions turns exactly one stepper ten steps one way") {
+  for (int a = 0; a < 12; ++a) {
+    ScriptedMega robot;
+    robot.script = {tilted(0), tilted(1)};
+    MegaBalanceTask task(robot, {});
+    task.reset();
+    task.step(a);
+    const auto& cmd = robot.commands.back();
+    CHECK(cmd.mode == proto::CommandMode::RelativeSteps);
+    int moved = 0;
+    for (int j = 0; j < 6; ++j) {
+      if (cmd.targets[j] != 0) {
+        ++moved;
+        CHECK(j == a % 6);
+        CHECK(cmd.targets[j] == (a < 6 ? 10 : -10));
+      }
+    }
+    CHECK(moved == 1);
+  }
+}
+
+TEST_CASE("a tilt beyond the threshold earns the maximum negative reward and counts as a fall") {
+  ScriptedMega robot;
+  MegaBalanceConfig cfg;
+  cfg.tilt_threshold_deg = 12;
+  robot.script = {tilted(0), tilted(13), tilted(11), tilted(11, false)};
+  MegaBalanceTask task(robot, cfg);
+  task.reset();
+  const auto fall = task.step(0);
+  CHECK(fall.fell);
+  CHECK(fall.reward == cfg.reward_fall);
+  CHECK_FALSE(fall.terminated);  // the suspended robot carries on
+  const auto ok = task.step(1);
+  CHECK_FALSE(ok.fell);
+  CHECK(ok.reward == cfg.reward_in_range);
+  const auto still = task.step(2);
+  CHECK(still.reward == cfg.reward_still);
+}
+
+TEST_CASE("an episode is truncated after episode_steps, or terminated on a fall when asked") {
+  ScriptedMega robot;
+  MegaBalanceConfig cfg;
+  cfg.episode_steps = 2;
+  robot.script = {tilted(0), tilted(1), tilted(2)};
+  MegaBalanceTask task(robot, cfg);
+  task.reset();
+  CHECK_FALSE(task.step(0).truncated);
+  CHECK(task.step(0).truncated);
+
+  ScriptedMega robot2;
+  cfg.terminate_on_fall = true;
+  robot2.script = {tilted(0), tilted(40)};
+  MegaBalanceTask task2(robot2, cfg);
+  task2.reset();
+  const auto r = task2.step(3);
+  CHECK(r.terminated);
+  CHECK_FALSE(r.truncated);
+}
+
+TEST_CASE("a task config names the bad key and its value") {
+  try {
+    mega_balance_config_from_json({{"tilt_threshold_deg", 120}});
+    FAIL("accepted a 120 degree threshold");
+  } catch (const ConfigError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("task.tilt_threshold_deg") && Catch::Contains("120"));
+  }
+  try {
+    mega_balance_config_from_json({{"tilt_treshold", 5}});
+    FAIL("accepted a misspelt key");
+  } catch (const ConfigError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("task.tilt_treshold") && Catch::Contains("unknown"));
+  }
+  const auto c = mega_balance_config_from_json(to_json(MegaBalanceConfig{}));
+  CHECK(c.tilt_threshold_deg == MegaBalanceConfig{}.tilt_threshold_deg);
+}
+
+TEST_CASE("the task refuses a robot that is not the Mega biped") {
+  ScriptedMega robot;
+  robot.caps_.robot = proto::RobotKind::Brat;
+  CHECK_THROWS_WITH(MegaBalanceTask(robot, {}), Catch::Contains("brat"));
+}

@@ -1,0 +1,254 @@
+// hostd against gaitlab-emu over real pseudo-terminals: the path a user takes with a real board.
+#include <catch2/catch.hpp>
+#include <fcntl.h>
+#include <pty.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "tests/integration/child_process.hpp"
+
+using namespace gaitlab::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("gaitlab-it-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::vector<nlohmann::json> read_jsonl(const fs::path& path) {
+  std::vector<nlohmann::json> lines;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    try {
+      lines.push_back(nlohmann::json::parse(line));
+    } catch (const nlohmann::json::exception&) {
+    }
+  }
+  return lines;
+}
+
+// The single run directory hostd created under `root`, once it exists.
+std::optional<fs::path> run_dir_in(const fs::path& root) {
+  if (!fs::exists(root)) return std::nullopt;
+  for (const auto& e : fs::directory_iterator(root)) return e.path();
+  return std::nullopt;
+}
+
+// Polls a file the child writes until it has `n` JSON lines.
+bool wait_log_lines(const fs::path& root, size_t n, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (auto dir = run_dir_in(root); dir && read_jsonl(*dir / "log.jsonl").size() >= n) return true;
+    std::this_thread::sleep_for(20ms);
+  }
+  return false;
+}
+
+struct Emulator {
+  explicit Emulator(const fs::path& dir, int seed = 1)
+      : pty(dir / "pty"),
+        process({bin("gaitlab-emu"), "--robot", "mega", "--pty", pty.string(), "--seed", std::to_string(seed)}) {
+    REQUIRE(process.wait_stdout_contains("\"listening\"", 10s));
+  }
+  fs::path pty;
+  ChildProcess process;
+};
+
+size_t count_of(const std::string& text, const std::string& needle) {
+  size_t n = 0;
+  for (size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("every program answers --help") {
+  for (const auto& args : std::vector<std::vector<std::string>>{{bin("hostd"), "--help"},
+                                                                 {bin("hostd"), "train", "--help"},
+                                                                 {bin("hostd"), "eval", "--help"},
+                                                                 {bin("hostd"), "probe", "--help"},
+                                                                 {bin("hostd"), "bench", "--help"},
+                                                                 {bin("gaitlab-emu"), "--help"}}) {
+    ChildProcess p(args);
+    REQUIRE(p.wait_exit(10s) == 0);
+    CHECK_THAT(p.out(), Catch::Contains("--"));
+  }
+}
+
+TEST_CASE("hostd probe prints the emulated Mega's capabilities and a sample") {
+  const fs::path dir = fresh_dir("probe");
+  Emulator emu(dir);
+  ChildProcess probe({bin("hostd"), "probe", "--port", emu.pty.string(), "--json"});
+  REQUIRE(probe.wait_exit(10s) == 0);
+  const auto j = nlohmann::json::parse(probe.out());
+  CHECK(j["capabilities"]["robot"] == "mega");
+  CHECK(j["capabilities"]["joint_count"] == 6);
+  CHECK(j["capabilities"]["heartbeat_timeout_ms"] == 250);
+  // Standing level, the sensor's +X axis points up (seed 002, Table I).
+  CHECK(j["sample"]["accel_g"][0].get<double>() == Approx(1.0).margin(0.1));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("hostd probe fails with exit code 1 when nothing answers") {
+  int master = -1, slave = -1;
+  char name[128];
+  REQUIRE(::openpty(&master, &slave, name, nullptr, nullptr) == 0);
+  const auto start = std::chrono::steady_clock::now();
+  ChildProcess probe({bin("hostd"), "probe", "--port", name});
+  REQUIRE(probe.wait_exit(10s) == 1);
+  CHECK(std::chrono::steady_clock::now() - start < 6s);
+  CHECK_THAT(probe.err(), Catch::Contains(name));
+  ::close(master);
+  ::close(slave);
+
+  ChildProcess missing({bin("hostd"), "probe", "--port", "/dev/ttyNOPE9"});
+  REQUIRE(missing.wait_exit(10s) == 1);
+  CHECK_THAT(missing.err(), Catch::Contains("/dev/ttyNOPE9"));
+}
+
+TEST_CASE("a short training run over the emulator's pty writes a complete run directory") {
+  const fs::path root = fresh_dir("train");
+  ChildProcess train({bin("hostd"), "train", "--robot", "mega", "--learner", "dqn", "--steps", "400",
+                      "--seed", "2", "--run-dir", root.string()});
+  REQUIRE(train.wait_exit(120s) == 0);
+  INFO(train.err());
+  const auto dir = run_dir_in(root);
+  REQUIRE(dir);
+  CHECK_THAT(dir->filename().string(), Catch::StartsWith("mega-balance__dqn__2__"));
+  CHECK(fs::exists(*dir / "config.json"));
+  CHECK(fs::exists(*dir / "policy.json"));
+  CHECK(fs::exists(*dir / "checkpoints" / "latest.json"));
+  CHECK(fs::exists(*dir / "curve.png"));
+  const auto log = read_jsonl(*dir / "log.jsonl");
+  REQUIRE(log.size() >= 2);
+  for (const char* key : {"episode", "episode_return", "steps", "reward_window", "wall_s"}) {
+    CHECK(log.back().contains(key));
+  }
+  CHECK(log.back()["total_steps"].get<int>() >= 400);
+  CHECK_THAT(train.out(), Catch::Contains("reward_window_last"));
+  const auto policy = nlohmann::json::parse(std::ifstream(*dir / "policy.json"));
+  CHECK(policy["learner"] == "dqn");
+
+  ChildProcess eval({bin("hostd"), "eval", "--policy", (*dir / "policy.json").string(), "--episodes", "1"});
+  REQUIRE(eval.wait_exit(60s) == 0);
+  const auto result = nlohmann::json::parse(eval.out());
+  CHECK(result["episodes"] == 1);
+  CHECK(result["steps"].get<int>() > 0);
+  fs::remove_all(root);
+}
+
+TEST_CASE("killing hostd mid-run makes the emulator stop the motors within 300 ms") {
+  const fs::path dir = fresh_dir("kill");
+  Emulator emu(dir);
+  ChildProcess train({bin("hostd"), "train", "--port", emu.pty.string(), "--steps", "10000000", "--quiet",
+                      "--run-dir", (dir / "runs").string()});
+  REQUIRE(emu.process.wait_stdout_contains("\"session\"", 10s));
+  REQUIRE(wait_log_lines(dir / "runs", 1, 60s));
+  const size_t timeouts_before = count_of(emu.process.out(), "\"link_timeout\"");
+  const auto killed = std::chrono::steady_clock::now();
+  train.signal(SIGKILL);
+  REQUIRE(emu.process.wait_stdout(
+      [&](const std::string& s) { return count_of(s, "\"link_timeout\"") > timeouts_before; }, 2s));
+  const auto elapsed = std::chrono::steady_clock::now() - killed;
+  CHECK(std::chrono::duration_cast<std::chrono::milliseconds>(elapsed).count() <= 300);
+  const std::string out = emu.process.out();
+  const std::string last_timeout = out.substr(out.rfind("\"link_timeout\""));
+  CHECK_THAT(last_timeout.substr(0, last_timeout.find('\n')), Catch::Contains("\"motors\":\"off\""));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("garbage written into the pty is counted and the session survives") {
+  const fs::path dir = fresh_dir("garbage");
+  Emulator emu(dir);
+  ChildProcess train({bin("hostd"), "train", "--port", emu.pty.string(), "--steps", "1500", "--quiet",
+                      "--run-dir", (dir / "runs").string()});
+  REQUIRE(emu.process.wait_stdout_contains("\"session\"", 10s));
+  // A second writer on the same line, as a noisy cable would be. Each burst ends in a delimiter and
+  // is one write(), so the tty keeps it whole between hostd's own frames.
+  const int fd = ::open(emu.pty.c_str(), O_WRONLY | O_NOCTTY);
+  REQUIRE(fd >= 0);
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> byte(1, 255);
+  const int bursts = 10;
+  for (int k = 1; k <= bursts; ++k) {
+    std::vector<uint8_t> junk(40);
+    for (auto& b : junk) b = static_cast<uint8_t>(byte(rng));
+    junk.push_back(0);
+    REQUIRE(::write(fd, junk.data(), junk.size()) == static_cast<ssize_t>(junk.size()));
+    REQUIRE(emu.process.wait_stdout_contains("\"count\":" + std::to_string(k), 5s));
+  }
+  ::close(fd);
+  REQUIRE(train.wait_exit(120s) == 0);
+  CHECK_THAT(emu.process.out(), Catch::Contains("\"bad_frame\""));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("Ctrl-C stops the motors, checkpoints, exits 0, and --resume continues the run") {
+  const fs::path root = fresh_dir("sigint");
+  ChildProcess train({bin("hostd"), "train", "--steps", "10000000", "--quiet", "--run-dir", root.string()});
+  REQUIRE(wait_log_lines(root, 1, 60s));
+  train.signal(SIGINT);
+  REQUIRE(train.wait_exit(20s) == 0);
+  CHECK_THAT(train.out(), Catch::Contains("stopped: interrupted"));
+  const auto dir = run_dir_in(root);
+  REQUIRE(dir);
+  REQUIRE(fs::exists(*dir / "checkpoints" / "latest.json"));
+  CHECK_THAT(read_jsonl(*dir / "emulator.jsonl").back().dump(), Catch::Contains("exit"));
+  bool estopped = false;
+  for (const auto& e : read_jsonl(*dir / "emulator.jsonl")) estopped = estopped || e["event"] == "estop";
+  CHECK(estopped);
+
+  const auto before = read_jsonl(*dir / "log.jsonl");
+  REQUIRE_FALSE(before.empty());
+  const int64_t steps_before = before.back()["total_steps"].get<int64_t>();
+  ChildProcess resume({bin("hostd"), "train", "--resume", dir->string(), "--steps",
+                       std::to_string(steps_before + 400), "--quiet"});
+  REQUIRE(resume.wait_exit(120s) == 0);
+  INFO(resume.err());
+  const auto after = read_jsonl(*dir / "log.jsonl");
+  REQUIRE(after.size() > before.size());
+  CHECK(after.back()["episode"].get<int64_t>() > before.back()["episode"].get<int64_t>());
+  // An episode the budget cuts short is not logged; the checkpoint holds every step taken.
+  const auto checkpoint = nlohmann::json::parse(std::ifstream(*dir / "checkpoints" / "latest.json"));
+  CHECK(checkpoint["loop"]["total_steps"].get<int64_t>() >= steps_before + 400);
+  fs::remove_all(root);
+}
+
+TEST_CASE("bad command lines and configs exit 2 and name the key and the value") {
+  const fs::path dir = fresh_dir("badcfg");
+  struct Case {
+    std::vector<std::string> args;
+    std::vector<std::string> mentions;
+  };
+  std::ofstream(dir / "malformed.json") << "{\"dqn\": {\"temperature\": ";
+  std::ofstream(dir / "badvalue.json") << R"({"dqn": {"temperature": -3}})";
+  std::ofstream(dir / "badkey.json") << R"({"task": {"tilt_treshold": 5}})";
+  const std::vector<Case> cases = {
+      {{bin("hostd"), "train", "--robot", "brat"}, {"--robot", "brat"}},
+      {{bin("hostd"), "train", "--learner", "ppo"}, {"--learner", "ppo"}},
+      {{bin("hostd"), "train", "--config", (dir / "malformed.json").string()}, {"malformed.json", "JSON"}},
+      {{bin("hostd"), "train", "--config", (dir / "badvalue.json").string()}, {"dqn.temperature", "-3"}},
+      {{bin("hostd"), "train", "--config", (dir / "badkey.json").string()}, {"task.tilt_treshold", "5"}},
+      {{bin("hostd"), "train", "--preset", "fancy"}, {"fancy"}},
+      {{bin("hostd"), "train", "--steps", "many"}, {"--steps", "many"}},
+      {{bin("gaitlab-emu"), "--robot", "hexapod", "--pty", (dir / "p").string()}, {"hexapod"}},
+  };
+  for (const auto& c : cases) {
+    ChildProcess p(c.args);
+    const auto code = p.wait_exit(20s);
+    INFO(c.args[1] << " " << (c.args.size() > 2 ? c.args[2] : "") << " -> " << p.err());
+    CHECK(code == 2);
+    for (const auto& m : c.mentions) CHECK_THAT(p.err() + p.out(), Catch::Contains(m));
+  }
+  CHECK_FALSE(fs::exists(fs::path("runs") / "never"));
+  fs::remove_all(dir);
+}
