@@ -8,7 +8,7 @@
 #include "host/app/train_config.hpp"
 #include "host/env/mega_balance.hpp"
 #include "host/learn/bench.hpp"
-#include "host/learn/config_error.hpp"
+#include "host/config/config_error.hpp"
 #include "host/learn/dqn.hpp"
 #include "host/run/run_dir.hpp"
 

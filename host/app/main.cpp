@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "host/app/commands.hpp"
-#include "host/learn/config_error.hpp"
+#include "host/config/config_error.hpp"
 #include "host/link/robot.hpp"
 
 int main(int argc, char** argv) {

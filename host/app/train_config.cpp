@@ -2,7 +2,7 @@
 
 #include <fstream>
 
-#include "host/learn/config_error.hpp"
+#include "host/config/config_error.hpp"
 
 namespace gaitlab::host {
 

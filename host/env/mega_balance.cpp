@@ -4,7 +4,7 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "host/learn/config_error.hpp"
+#include "host/config/config_fields.hpp"
 
 namespace gaitlab::host {
 
@@ -12,57 +12,29 @@ namespace {
 
 constexpr int kMegaJoints = 6;
 
-template <typename T>
-void read_key(const nlohmann::json& j, const char* key, T& out) {
-  if (!j.contains(key)) return;
-  const auto& v = j.at(key);
-  const std::string name = std::string("task.") + key;
-  if constexpr (std::is_same_v<T, bool>) {
-    if (!v.is_boolean()) throw ConfigError(name + ": " + v.dump() + " is not true or false");
-    out = v.get<bool>();
-  } else if constexpr (std::is_integral_v<T>) {
-    if (!v.is_number_integer()) throw ConfigError(name + ": " + v.dump() + " is not an integer");
-    out = v.get<T>();
-  } else {
-    if (!v.is_number()) throw ConfigError(name + ": " + v.dump() + " is not a number");
-    out = v.get<T>();
-  }
-}
-
-void require(bool ok, const char* key, const nlohmann::json& value, const char* rule) {
-  if (!ok) throw ConfigError(std::string("task.") + key + ": " + value.dump() + " " + rule);
+const ConfigFields<MegaBalanceConfig>& task_fields() {
+  using C = MegaBalanceConfig;
+  auto any = [](double) { return true; };
+  static const ConfigFields<C> fields =
+      ConfigFields<C>("task")
+          .integer("step_size", &C::step_size, 1, 2048)
+          .number("tilt_threshold_deg", &C::tilt_threshold_deg, [](double x) { return x > 0 && x < 90; },
+                  "is not in (0, 90)")
+          .number("reward_fall", &C::reward_fall, any, "")
+          .number("reward_in_range", &C::reward_in_range, any, "")
+          .number("reward_still", &C::reward_still, any, "")
+          .number("still_accel_g", &C::still_accel_g, [](double x) { return x >= 0; }, "is negative")
+          .integer("up_axis", &C::up_axis, 0, 2)
+          .integer("episode_steps", &C::episode_steps, 1)
+          .boolean("terminate_on_fall", &C::terminate_on_fall)
+          .boolean("reset_pose", &C::reset_pose);
+  return fields;
 }
 
 }  // namespace
 
-MegaBalanceConfig mega_balance_config_from_json(const nlohmann::json& j, MegaBalanceConfig c) {
-  if (!j.is_object()) throw ConfigError("task: " + j.dump() + " is not an object");
-  static const char* const kKeys[] = {"step_size",       "tilt_threshold_deg", "reward_fall",
-                                      "reward_in_range", "reward_still",       "still_accel_g",
-                                      "up_axis",         "episode_steps",      "terminate_on_fall",
-                                      "reset_pose"};
-  for (const auto& [key, value] : j.items()) {
-    bool known = false;
-    for (const char* k : kKeys) known = known || key == k;
-    if (!known) throw ConfigError("task." + key + ": unknown key (value " + value.dump() + ")");
-  }
-  read_key(j, "step_size", c.step_size);
-  read_key(j, "tilt_threshold_deg", c.tilt_threshold_deg);
-  read_key(j, "reward_fall", c.reward_fall);
-  read_key(j, "reward_in_range", c.reward_in_range);
-  read_key(j, "reward_still", c.reward_still);
-  read_key(j, "still_accel_g", c.still_accel_g);
-  read_key(j, "up_axis", c.up_axis);
-  read_key(j, "episode_steps", c.episode_steps);
-  read_key(j, "terminate_on_fall", c.terminate_on_fall);
-  read_key(j, "reset_pose", c.reset_pose);
-  require(c.step_size >= 1 && c.step_size <= 2048, "step_size", c.step_size, "is not in 1..2048");
-  require(c.tilt_threshold_deg > 0 && c.tilt_threshold_deg < 90, "tilt_threshold_deg",
-          c.tilt_threshold_deg, "is not in (0, 90)");
-  require(c.still_accel_g >= 0, "still_accel_g", c.still_accel_g, "is negative");
-  require(c.up_axis >= 0 && c.up_axis <= 2, "up_axis", c.up_axis, "is not 0, 1 or 2");
-  require(c.episode_steps >= 1, "episode_steps", c.episode_steps, "is not >= 1");
-  return c;
+MegaBalanceConfig mega_balance_config_from_json(const nlohmann::json& j, MegaBalanceConfig base) {
+  return task_fields().apply(j, base);
 }
 
 nlohmann::json to_json(const MegaBalanceConfig& c) {

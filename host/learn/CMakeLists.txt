@@ -3,7 +3,3 @@
 add_library(gaitlab_learn STATIC mlp.cpp dqn.cpp bench.cpp)
 target_link_libraries(gaitlab_learn PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_include_directories(gaitlab_learn PUBLIC ${PROJECT_SOURCE_DIR})
-
-# `learn_bench [seconds]` prints bench_dqn_update's JSON (hostd's own bench command may wrap it).
-add_executable(learn_bench bench_main.cpp)
-target_link_libraries(learn_bench PRIVATE gaitlab_learn)

@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "host/learn/blob.hpp"
-#include "host/learn/config_error.hpp"
+#include "host/config/config_error.hpp"
 
 namespace gaitlab::host {
 

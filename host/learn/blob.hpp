@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "host/learn/config_error.hpp"
+#include "host/config/config_error.hpp"
 
 namespace gaitlab::host {
 

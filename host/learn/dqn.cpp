@@ -2,6 +2,8 @@
 // checkpoint), then the training loop top to bottom.
 #include "host/learn/dqn.hpp"
 
+#include "host/config/config_fields.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -46,107 +48,53 @@ DqnConfig dqn_preset(const std::string& name) {
 
 namespace {
 
-[[noreturn]] void bad_value(const std::string& key, const nlohmann::json& v, const std::string& why) {
-  throw ConfigError("dqn." + key + ": " + v.dump() + " " + why);
-}
-
-double get_number(const std::string& key, const nlohmann::json& v) {
-  if (!v.is_number()) bad_value(key, v, "is not a number");
-  const double x = v.get<double>();
-  if (!std::isfinite(x)) bad_value(key, v, "is not finite");
-  return x;
-}
-
-int get_int(const std::string& key, const nlohmann::json& v) {
-  if (!v.is_number()) bad_value(key, v, "is not an integer");
-  const double x = v.get<double>();  // 1e5 parses as a float; accept it when integral
-  if (x != std::floor(x) || std::abs(x) > 2147483647.0) bad_value(key, v, "is not an integer");
-  return static_cast<int>(x);
-}
-
-using Setter = std::function<void(DqnConfig&, const nlohmann::json&)>;
-
-Setter number_field(double DqnConfig::*field, const std::string& key, std::function<bool(double)> ok,
-                    const std::string& rule) {
-  return [=](DqnConfig& c, const nlohmann::json& v) {
-    const double x = get_number(key, v);
-    if (!ok(x)) bad_value(key, v, rule);
-    c.*field = x;
-  };
-}
-
-Setter int_field(int DqnConfig::*field, const std::string& key, int min_value) {
-  return [=](DqnConfig& c, const nlohmann::json& v) {
-    const int x = get_int(key, v);
-    if (x < min_value) bad_value(key, v, "is not >= " + std::to_string(min_value));
-    c.*field = x;
-  };
-}
-
-const std::map<std::string, Setter>& dqn_setters() {
+const ConfigFields<DqnConfig>& dqn_fields() {
   auto positive = [](double x) { return x > 0.0; };
   auto non_negative = [](double x) { return x >= 0.0; };
   auto unit_closed = [](double x) { return x >= 0.0 && x <= 1.0; };
   auto unit_open_right = [](double x) { return x >= 0.0 && x < 1.0; };
   auto tau_range = [](double x) { return x > 0.0 && x <= 1.0; };
-  static const std::map<std::string, Setter> setters = {
-      {"hidden",
-       [](DqnConfig& c, const nlohmann::json& v) {
-         if (!v.is_array() || v.empty()) bad_value("hidden", v, "is not a non-empty array of layer widths");
-         std::vector<int> widths;
-         for (const auto& w : v) {
-           const int x = get_int("hidden", w);
-           if (x <= 0) bad_value("hidden", v, "has a width that is not > 0");
-           widths.push_back(x);
-         }
-         c.hidden = widths;
-       }},
-      {"learning_rate", number_field(&DqnConfig::learning_rate, "learning_rate", positive, "is not > 0")},
-      {"adam_beta1", number_field(&DqnConfig::adam_beta1, "adam_beta1", unit_open_right, "is not in [0, 1)")},
-      {"adam_beta2", number_field(&DqnConfig::adam_beta2, "adam_beta2", unit_open_right, "is not in [0, 1)")},
-      {"adam_eps", number_field(&DqnConfig::adam_eps, "adam_eps", positive, "is not > 0")},
-      {"gamma", number_field(&DqnConfig::gamma, "gamma", unit_closed, "is not in [0, 1]")},
-      {"exploration",
-       [](DqnConfig& c, const nlohmann::json& v) {
-         if (!v.is_string() || (v != "softmax" && v != "epsilon_greedy")) {
-           bad_value("exploration", v, "is not one of \"softmax\", \"epsilon_greedy\"");
-         }
-         c.exploration = v.get<std::string>();
-       }},
-      {"temperature", number_field(&DqnConfig::temperature, "temperature", positive, "is not > 0")},
-      {"epsilon_start", number_field(&DqnConfig::epsilon_start, "epsilon_start", unit_closed, "is not in [0, 1]")},
-      {"epsilon_end", number_field(&DqnConfig::epsilon_end, "epsilon_end", unit_closed, "is not in [0, 1]")},
-      {"epsilon_decay_steps", int_field(&DqnConfig::epsilon_decay_steps, "epsilon_decay_steps", 0)},
-      {"batch_size", int_field(&DqnConfig::batch_size, "batch_size", 1)},
-      {"buffer_size", int_field(&DqnConfig::buffer_size, "buffer_size", 1)},
-      {"learning_starts", int_field(&DqnConfig::learning_starts, "learning_starts", 0)},
-      {"train_every", int_field(&DqnConfig::train_every, "train_every", 1)},
-      {"target_update_every", int_field(&DqnConfig::target_update_every, "target_update_every", 1)},
-      {"tau", number_field(&DqnConfig::tau, "tau", tau_range, "is not in (0, 1]")},
-      {"huber_delta", number_field(&DqnConfig::huber_delta, "huber_delta", positive, "is not > 0")},
-      {"max_grad_norm", number_field(&DqnConfig::max_grad_norm, "max_grad_norm", non_negative, "is not >= 0")},
-      {"reward_window", int_field(&DqnConfig::reward_window, "reward_window", 1)},
-      {"checkpoint_every_episodes", int_field(&DqnConfig::checkpoint_every_episodes, "checkpoint_every_episodes", 1)},
-  };
-  return setters;
+  static const ConfigFields<DqnConfig> fields =
+      ConfigFields<DqnConfig>("dqn")
+          .custom("hidden",
+                  [](DqnConfig& c, const nlohmann::json& v) {
+                    if (!v.is_array() || v.empty()) {
+                      config_bad_value("dqn", "hidden", v, "is not a non-empty array of layer widths");
+                    }
+                    std::vector<int> widths;
+                    for (const auto& w : v) {
+                      const int x = config_integer("dqn", "hidden", w);
+                      if (x <= 0) config_bad_value("dqn", "hidden", v, "has a width that is not > 0");
+                      widths.push_back(x);
+                    }
+                    c.hidden = widths;
+                  })
+          .number("learning_rate", &DqnConfig::learning_rate, positive, "is not > 0")
+          .number("adam_beta1", &DqnConfig::adam_beta1, unit_open_right, "is not in [0, 1)")
+          .number("adam_beta2", &DqnConfig::adam_beta2, unit_open_right, "is not in [0, 1)")
+          .number("adam_eps", &DqnConfig::adam_eps, positive, "is not > 0")
+          .number("gamma", &DqnConfig::gamma, unit_closed, "is not in [0, 1]")
+          .choice("exploration", &DqnConfig::exploration, {"softmax", "epsilon_greedy"})
+          .number("temperature", &DqnConfig::temperature, positive, "is not > 0")
+          .number("epsilon_start", &DqnConfig::epsilon_start, unit_closed, "is not in [0, 1]")
+          .number("epsilon_end", &DqnConfig::epsilon_end, unit_closed, "is not in [0, 1]")
+          .integer("epsilon_decay_steps", &DqnConfig::epsilon_decay_steps, 0)
+          .integer("batch_size", &DqnConfig::batch_size, 1)
+          .integer("buffer_size", &DqnConfig::buffer_size, 1)
+          .integer("learning_starts", &DqnConfig::learning_starts, 0)
+          .integer("train_every", &DqnConfig::train_every, 1)
+          .integer("target_update_every", &DqnConfig::target_update_every, 1)
+          .number("tau", &DqnConfig::tau, tau_range, "is not in (0, 1]")
+          .number("huber_delta", &DqnConfig::huber_delta, positive, "is not > 0")
+          .number("max_grad_norm", &DqnConfig::max_grad_norm, non_negative, "is not >= 0")
+          .integer("reward_window", &DqnConfig::reward_window, 1)
+          .integer("checkpoint_every_episodes", &DqnConfig::checkpoint_every_episodes, 1);
+  return fields;
 }
 
 }  // namespace
 
-DqnConfig dqn_config_from_json(const nlohmann::json& j, DqnConfig base) {
-  if (!j.is_object()) throw ConfigError("dqn: " + j.dump() + " is not an object of settings");
-  const auto& setters = dqn_setters();
-  for (const auto& [key, value] : j.items()) {
-    const auto it = setters.find(key);
-    if (it == setters.end()) {
-      std::string known;
-      for (const auto& [name, setter] : setters) known += (known.empty() ? "" : ", ") + name;
-      throw ConfigError("dqn." + key + ": unknown key (value " + value.dump() + "); known keys: " + known);
-    }
-    it->second(base, value);
-  }
-  return base;
-}
+DqnConfig dqn_config_from_json(const nlohmann::json& j, DqnConfig base) { return dqn_fields().apply(j, base); }
 
 nlohmann::json to_json(const DqnConfig& c) {
   return {{"hidden", c.hidden},

@@ -11,7 +11,7 @@
 
 #include "host/env/env.hpp"
 #include "host/learn/adam.hpp"
-#include "host/learn/config_error.hpp"
+#include "host/config/config_error.hpp"
 #include "host/learn/learner.hpp"
 #include "host/learn/mlp.hpp"
 #include "host/learn/replay_buffer.hpp"

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <string>
 
-#include "host/learn/config_error.hpp"
+#include "host/config/config_error.hpp"
 
 namespace gaitlab::host {
 

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "host/learn/blob.hpp"
-#include "host/learn/config_error.hpp"
+#include "host/config/config_error.hpp"
 #include "host/learn/rng.hpp"
 
 namespace gaitlab::host {

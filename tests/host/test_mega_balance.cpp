@@ -3,7 +3,7 @@
 #include <deque>
 
 #include "host/env/mega_balance.hpp"
-#include "host/learn/config_error.hpp"
+#include "host/config/config_error.hpp"
 
 using namespace gaitlab;
 using namespace gaitlab::host;

@@ -68,6 +68,9 @@ class ChildProcess {
       if (r == pid_) {
         exited_ = true;
         code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        // Its last words may still be in the pipes: wait for both readers to reach end of file.
+        std::unique_lock lock(mutex_);
+        if (!cv_.wait_until(lock, deadline, [&] { return pipes_open_ == 0; })) return std::nullopt;
         break;
       }
       if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
@@ -108,6 +111,10 @@ class ChildProcess {
       cv_.notify_all();
     }
     ::close(fd);
+    {
+      std::lock_guard lock(mutex_);
+      --pipes_open_;
+    }
     cv_.notify_all();
   }
 
@@ -117,6 +124,7 @@ class ChildProcess {
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::string out_, err_;
+  int pipes_open_ = 2;
   std::vector<std::thread> readers_;
 };
 

@@ -7,3 +7,5 @@ gaitlab_add_test(test_protocol LABEL unit
 # Prints the schema hash, CRC seeds and hex example blocks that docs/protocol.md quotes.
 add_executable(protocol_examples protocol_examples.cpp)
 target_link_libraries(protocol_examples PRIVATE gaitlab_common)
+# A developer's tool, not a product program: it stays beside the tests, out of build/bin.
+set_target_properties(protocol_examples PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

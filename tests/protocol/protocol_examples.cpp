@@ -1,11 +1,20 @@
 // Prints the schema hash, every type's CRC seed and the hex example blocks of docs/protocol.md, so
 // the document's numbers come from the code rather than from arithmetic by hand.
 #include <cstdio>
+#include <cstring>
 
 #include "tests/protocol/examples.hpp"
 
-int main() {
+int main(int argc, char** argv) {
   using namespace gaitlab::proto;
+  if (argc > 1) {
+    const bool help = std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0;
+    std::fprintf(help ? stdout : stderr,
+                 "Usage: protocol_examples\n"
+                 "Prints the schema hash, each message type's CRC seed and the hex example blocks\n"
+                 "that docs/protocol.md quotes (paste them there when a message changes).\n");
+    return help ? 0 : 2;
+  }
   std::printf("schema_hash 0x%08X\n", static_cast<unsigned>(kSchemaHash));
   std::printf("crc_check 0x%04X\n",
               crc16(reinterpret_cast<const uint8_t*>("123456789"), 9));
