@@ -100,7 +100,9 @@ int run_train(const TrainArgs& args) {
   nlohmann::json saved = to_json(config);
   saved["run"] = {{"seed", seed},
                   {"port", connect.port ? *connect.port : ""},
-                  {"backend", connect.port ? "port" : (connect.in_process ? "emulator-in-process" : "emulator-pty")},
+                  {"backend", backend_name(connect.port       ? Backend::Port
+                                          : connect.in_process ? Backend::EmulatorInProcess
+                                                               : Backend::EmulatorPty)},
                   {"budget", {{"steps", args.budget.steps}, {"episodes", args.budget.episodes}, {"minutes", args.budget.minutes}}}};
   if (!args.resume) run->write_config(saved);
 
@@ -110,8 +112,10 @@ int run_train(const TrainArgs& args) {
 
   FILE* progress = args.quiet ? nullptr : stderr;
   if (progress) {
-    std::fprintf(progress, "hostd: training %s on %s (%s), run %s\n", config.learner.c_str(),
-                 conn.robot->describe().c_str(), backend_name(conn.backend), run->path().c_str());
+    const std::string where = conn.backend == Backend::EmulatorPty ? "gaitlab-emu over " + conn.robot->describe()
+                                                                     : conn.robot->describe();
+    std::fprintf(progress, "hostd: training %s on %s, run %s\n", config.learner.c_str(), where.c_str(),
+                 run->path().c_str());
   }
   RunContext ctx(*run, args.budget, progress);
   train_dqn(task, config.dqn, seed, ctx, checkpoint ? &*checkpoint : nullptr);

@@ -22,7 +22,10 @@ struct MegaBalanceConfig {
   int up_axis = 0;                    // accelerometer axis that points up when level (seed Table I: x)
   int episode_steps = 200;            // steps per episode (the seed's "epoch")
   bool terminate_on_fall = false;     // the seed's robot hangs and carries on after a "fall"
-  bool reset_pose = true;             // reset() drives every joint back to the power-on pose (0)
+  // reset() drives every joint back to the power-on pose (0). Off by default: the seed's robot
+  // hangs and carries on from epoch to epoch, so drifting into a tilt is what it must learn to avoid
+  // (with a reset every 200 steps, random actions alone rarely reach the threshold).
+  bool reset_pose = false;
 };
 
 // Throws ConfigError naming the key and the value for an unknown key or an out-of-range value.

@@ -23,6 +23,9 @@ int set_raw_8n1_termios2(int fd, uint32_t baud) {
   tio.c_cc[VMIN] = 0;
   tio.c_cc[VTIME] = 0;
   if (ioctl(fd, TCSETS2, &tio) != 0) return errno;
+  // What arrived before the line was ours (a board's boot chatter, heartbeats queued in an
+  // emulator's pty while no host listened) belongs to no session of ours.
+  if (ioctl(fd, TCFLSH, TCIFLUSH) != 0) return errno;
   return 0;
 }
 

@@ -50,7 +50,10 @@ TEST_CASE("the observation is the accelerometer and its negation, in g") {
   RobotSample s;
   s.accel_g = {1.02, -0.07, 0.11};
   robot.script.push_back(s);
-  MegaBalanceTask task(robot, {});
+  robot.script.push_back(s);
+  MegaBalanceConfig homing;
+  homing.reset_pose = true;
+  MegaBalanceTask task(robot, homing);
   const auto obs = task.reset();
   REQUIRE(obs.size() == 6);
   CHECK(obs[0] == Approx(1.02f));
@@ -63,6 +66,13 @@ TEST_CASE("the observation is the accelerometer and its negation, in g") {
   REQUIRE(robot.commands.size() == 1);
   CHECK(robot.commands[0].mode == proto::CommandMode::AbsoluteSteps);
   CHECK(robot.commands[0].count == 6);
+
+  // By default the robot carries on from where the last episode left it: reset only reads.
+  MegaBalanceTask carry_on(robot, {});
+  carry_on.reset();
+  REQUIRE(robot.commands.size() == 2);
+  CHECK(robot.commands[1].mode == proto::CommandMode::RelativeSteps);
+  for (int j = 0; j < 6; ++j) CHECK(robot.commands[1].targets[j] == 0);
 }
 
 TEST_CASE("each of the twelve actions turns exactly one stepper ten steps one way") {
