@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "fake_board.hpp"
+#include "raw_pty.hpp"
 #include "host/link/session.hpp"
 #include "host/link/transport.hpp"
 
@@ -31,25 +32,7 @@ using gaitlab::test::HelloReply;
 namespace proto = gaitlab::proto;
 using Clock = std::chrono::steady_clock;
 
-// A pty pair whose slave is raw from the start, so nothing the fake board writes is echoed back.
-struct Pty {
-  int master = -1;
-  int slave = -1;
-  std::string name;
-  Pty() {
-    char buf[128];
-    REQUIRE(openpty(&master, &slave, buf, nullptr, nullptr) == 0);
-    name = buf;
-    termios tio{};
-    REQUIRE(tcgetattr(slave, &tio) == 0);
-    cfmakeraw(&tio);
-    REQUIRE(tcsetattr(slave, TCSANOW, &tio) == 0);
-  }
-  ~Pty() {
-    ::close(master);
-    ::close(slave);
-  }
-};
+using Pty = gaitlab::test::RawPty;
 
 SessionOptions quick_options() {
   SessionOptions o;

@@ -13,6 +13,7 @@
 
 #include "firmware/core/node.hpp"
 #include "host/link/session.hpp"
+#include "raw_pty.hpp"
 
 namespace {
 
@@ -86,31 +87,20 @@ node::BoardInfo mega_info() {
 
 // The node's main loop on a thread, over the master side of a raw pty.
 struct NodeBench {
-  int master = -1;
-  int slave = -1;
-  std::string name;
+  gaitlab::test::RawPty pty;
+  const int& master = pty.master;
+  const std::string& name = pty.name;
   std::unique_ptr<PtyHal> hal;
   std::unique_ptr<node::Node> board;
   std::atomic<bool> stop{false};
   std::thread loop;
 
   NodeBench() {
-    char buf[128];
-    REQUIRE(openpty(&master, &slave, buf, nullptr, nullptr) == 0);
-    name = buf;
-    termios tio{};
-    REQUIRE(tcgetattr(slave, &tio) == 0);
-    cfmakeraw(&tio);
-    REQUIRE(tcsetattr(slave, TCSANOW, &tio) == 0);
     REQUIRE(::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK) == 0);
     hal = std::make_unique<PtyHal>(master);
     start();
   }
-  ~NodeBench() {
-    halt();
-    ::close(master);
-    ::close(slave);
-  }
+  ~NodeBench() { halt(); }
   void start() {
     board = std::make_unique<node::Node>(*hal, mega_info());
     stop = false;
