@@ -143,7 +143,7 @@ int run_train(const TrainArgs& args) {
 
 int run_eval(const EvalArgs& args) {
   check_backend_flags(args.connect, args.emulate);
-  const nlohmann::json policy = read_json_file(args.policy, "policy");
+  const DqnPolicy policy(read_json_file(args.policy, "policy"));
   MegaBalanceConfig task_config;
   const fs::path sibling = args.policy.parent_path() / "config.json";
   if (args.config_file) {
@@ -156,6 +156,12 @@ int run_eval(const EvalArgs& args) {
   install_stop_handlers();
   Connection conn = connect_robot(connect);
   MegaBalanceTask task(*conn.robot, task_config);
+  if (policy.obs_dim() != task.spec().obs_dim || policy.action_count() != task.spec().action_count) {
+    throw ConfigError("policy " + args.policy.string() + ": a network of " + std::to_string(policy.obs_dim()) +
+                      " inputs and " + std::to_string(policy.action_count()) + " actions does not fit task " +
+                      task.spec().name + " (" + std::to_string(task.spec().obs_dim) + " and " +
+                      std::to_string(task.spec().action_count) + ")");
+  }
 
   double total_return = 0.0;
   double total_reward = 0.0;
@@ -166,7 +172,7 @@ int run_eval(const EvalArgs& args) {
     std::vector<float> obs = task.reset();
     double ret = 0.0;
     for (;;) {
-      const StepResult r = task.step(Dqn::policy_act(policy, obs));
+      const StepResult r = task.step(policy.act(obs));
       ret += r.reward;
       total_reward += r.reward;
       ++steps;
