@@ -1,4 +1,6 @@
 add_subdirectory(core)
+# The Mega board: the firmware ELF in the AVR build, its driver logic as a host library otherwise.
+add_subdirectory(mega)
 
 if(GAITLAB_AVR)
   # Print what the freestanding libraries cost on the ATmega2560 (flash = text + data, RAM = data + bss).

@@ -20,6 +20,7 @@ endfunction()
 
 add_subdirectory(protocol)
 add_subdirectory(node)
+add_subdirectory(mega)
 add_subdirectory(sim)
 add_subdirectory(link)
 add_subdirectory(learn)

@@ -1,0 +1,25 @@
+# cmake -DAVR_SIZE=avr-size -DELF=file.elf -DFLASH_BUDGET=bytes -DRAM_BUDGET=bytes -P check_size.cmake
+# Prints flash (text + data) and static RAM (data + bss) of the ELF and fails past either budget.
+execute_process(COMMAND ${AVR_SIZE} -A ${ELF} OUTPUT_VARIABLE _out RESULT_VARIABLE _rc)
+if(NOT _rc EQUAL 0)
+  message(FATAL_ERROR "avr-size failed on ${ELF}")
+endif()
+foreach(_section text data bss)
+  set(_${_section} 0)
+  if(_out MATCHES "\n\\.${_section}[ \t]+([0-9]+)")
+    set(_${_section} ${CMAKE_MATCH_1})
+  endif()
+endforeach()
+math(EXPR _flash "${_text} + ${_data}")
+math(EXPR _ram "${_data} + ${_bss}")
+math(EXPR _flash_pct "100 * ${_flash} / ${FLASH_BUDGET}")
+math(EXPR _ram_pct "100 * ${_ram} / ${RAM_BUDGET}")
+message(STATUS "gaitlab-mega: flash ${_flash} / ${FLASH_BUDGET} bytes (${_flash_pct} %), "
+               "static RAM ${_ram} / ${RAM_BUDGET} bytes (${_ram_pct} %) "
+               "[text ${_text}, data ${_data}, bss ${_bss}]")
+if(_flash GREATER FLASH_BUDGET)
+  message(FATAL_ERROR "flash ${_flash} bytes exceeds the budget of ${FLASH_BUDGET}")
+endif()
+if(_ram GREATER RAM_BUDGET)
+  message(FATAL_ERROR "static RAM ${_ram} bytes exceeds the budget of ${RAM_BUDGET}")
+endif()
