@@ -2,3 +2,4 @@
 # the node core on a simulated HAL, over a pty or in-process (emu/).
 add_subdirectory(mega)
 add_subdirectory(emu)
+add_subdirectory(avr)

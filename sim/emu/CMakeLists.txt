@@ -4,4 +4,9 @@ target_include_directories(gaitlab_emu PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gaitlab_emu PUBLIC gaitlab_node gaitlab_sim_mega nlohmann_json::nlohmann_json)
 
 add_executable(gaitlab-emu main.cpp)
-target_link_libraries(gaitlab-emu PRIVATE gaitlab_emu CLI11::CLI11 util)
+target_link_libraries(gaitlab-emu PRIVATE gaitlab_emu gaitlab_pty CLI11::CLI11)
+
+# The pty side of an emulated serial port, shared with sim/avr's gaitlab-avr-sim.
+add_library(gaitlab_pty STATIC pty_port.cpp)
+target_include_directories(gaitlab_pty PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gaitlab_pty PUBLIC nlohmann_json::nlohmann_json util)

@@ -2,21 +2,11 @@
 //   gaitlab-emu --robot mega --pty PATH [--seed S] [--realtime] [--heartbeat-timeout-ms N]
 //   gaitlab-emu bench --robot mega [--seconds S]
 // Events go to stdout, one JSON object per line (emulator.hpp lists them).
-#include <fcntl.h>
 #include <poll.h>
-#include <pty.h>
-#include <signal.h>
-#include <sys/ioctl.h>
-#include <sys/stat.h>
-#include <termios.h>
-#include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <cerrno>
-#include <chrono>
-#include <cstdio>
-#include <cstring>
 #include <iostream>
+#include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -24,6 +14,7 @@
 
 #include "common/frame.hpp"
 #include "sim/emu/emulator.hpp"
+#include "sim/emu/pty_port.hpp"
 
 namespace {
 
@@ -31,119 +22,46 @@ using gaitlab::sim::EmuOptions;
 using gaitlab::sim::Emulator;
 namespace proto = gaitlab::proto;
 
-int g_signal_pipe[2] = {-1, -1};
-
-void on_signal(int sig) {
-  const unsigned char s = static_cast<unsigned char>(sig);
-  // Only async-signal-safe calls here; the main loop does the rest.
-  [[maybe_unused]] ssize_t n = write(g_signal_pipe[1], &s, 1);
-}
-
-void print_event(const nlohmann::json& event) {
-  std::cout << event.dump() << '\n' << std::flush;
-}
-
-double wall_now_s() {
-  using clock = std::chrono::steady_clock;
-  return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
-}
-
-// Replaces a stale symlink; refuses to clobber anything else.
-bool make_link(const std::string& target, const std::string& path) {
-  struct stat st {};
-  if (lstat(path.c_str(), &st) == 0) {
-    if (!S_ISLNK(st.st_mode)) {
-      std::cerr << "gaitlab-emu: refusing to overwrite '" << path << "': it exists and is not a symlink\n";
-      return false;
-    }
-    if (unlink(path.c_str()) != 0) {
-      std::cerr << "gaitlab-emu: cannot remove stale symlink '" << path << "': " << std::strerror(errno) << '\n';
-      return false;
-    }
-  }
-  if (symlink(target.c_str(), path.c_str()) != 0) {
-    std::cerr << "gaitlab-emu: cannot create symlink '" << path << "' -> '" << target << "': " << std::strerror(errno) << '\n';
-    return false;
-  }
-  return true;
-}
+using gaitlab::sim::print_event;
+using gaitlab::sim::wall_now_s;
 
 int run_pty(const EmuOptions& options, const std::string& link_path) {
   Emulator emu(options);  // may throw invalid_argument before anything is created
   emu.set_event_sink(print_event);
 
-  int master = -1;
-  int slave = -1;
-  char name[256] = {};
-  if (openpty(&master, &slave, name, nullptr, nullptr) != 0) {
-    std::cerr << "gaitlab-emu: openpty failed: " << std::strerror(errno) << '\n';
+  std::optional<gaitlab::sim::PtyPort> port;
+  try {
+    port.emplace(link_path);
+  } catch (const std::runtime_error& e) {
+    std::cerr << "gaitlab-emu: " << e.what() << '\n';
     return 1;
   }
-  termios tio {};
-  tcgetattr(slave, &tio);
-  cfmakeraw(&tio);
-  tcsetattr(slave, TCSANOW, &tio);
-  // The slave stays open in this process for its whole life: the master then never sees EIO/HUP
-  // when the host closes the port and opens it again.
-  fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
-  if (!make_link(name, link_path)) return 1;
+  gaitlab::sim::SignalPipe signals;
 
-  if (pipe(g_signal_pipe) != 0) return 1;
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  signal(SIGPIPE, SIG_IGN);
-
-  print_event({{"event", "listening"}, {"pty", name}, {"path", link_path}, {"robot", options.robot},
+  print_event({{"event", "listening"}, {"pty", port->slave_name()}, {"path", link_path}, {"robot", options.robot},
                {"seed", options.seed}, {"sim_time_s", emu.sim_time_s()}});
 
-  std::vector<uint8_t> pending;  // bytes the node sent that the pty did not take yet
-  constexpr size_t kMaxPending = 64 * 1024;  // a port nobody reads loses old bytes, like a UART
-  constexpr int kStaleBacklogBytes = 2048;    // ~5 s of heartbeats
   double last_s = wall_now_s();
   int exit_signal = 0;
   while (exit_signal == 0) {
-    pollfd fds[2] = {{master, POLLIN, 0}, {g_signal_pipe[0], POLLIN, 0}};
+    pollfd fds[2] = {{port->master_fd(), POLLIN, 0}, {signals.fd(), POLLIN, 0}};
     poll(fds, 2, 2);
-    if (fds[1].revents & POLLIN) {
-      unsigned char s = 0;
-      if (read(g_signal_pipe[0], &s, 1) == 1) exit_signal = s;
-    }
+    if (fds[1].revents & POLLIN) exit_signal = signals.take();
     if (fds[0].revents & POLLIN) {
       uint8_t buf[512];
-      for (;;) {
-        const ssize_t n = read(master, buf, sizeof buf);
-        if (n <= 0) break;
-        emu.receive_from_host(buf, static_cast<size_t>(n));
-      }
+      for (size_t n; (n = port->read(buf, sizeof buf)) > 0;) emu.receive_from_host(buf, n);
     }
     const double now_s = wall_now_s();
     emu.advance(now_s - last_s);
     last_s = now_s;
 
     uint8_t out[512];
-    for (size_t n; (n = emu.take_for_host(out, sizeof out)) > 0;) pending.insert(pending.end(), out, out + n);
-    while (!pending.empty()) {
-      const ssize_t n = write(master, pending.data(), pending.size());
-      if (n <= 0) break;
-      pending.erase(pending.begin(), pending.begin() + n);
-    }
-    if (pending.size() > kMaxPending) pending.erase(pending.begin(), pending.end() - kMaxPending);
-    // Our own slave fd is never read, so with no host attached the node's bytes pile up in the
-    // slave's input queue and a host opening the port would get seconds of stale frames. A host
-    // that is attached drains the queue continuously; a backlog this deep means nobody is reading,
-    // and a real board's USB bridge drops such bytes too.
-    int queued = 0;
-    if (ioctl(slave, FIONREAD, &queued) == 0 && queued > kStaleBacklogBytes) tcflush(slave, TCIFLUSH);
+    for (size_t n; (n = emu.take_for_host(out, sizeof out)) > 0;) port->write(out, n);
+    port->flush();
   }
 
-  print_event({{"event", "exit"}, {"signal", exit_signal == SIGINT ? "SIGINT" : "SIGTERM"},
+  print_event({{"event", "exit"}, {"signal", gaitlab::sim::SignalPipe::name(exit_signal)},
                {"sim_time_s", emu.sim_time_s()}});
-  unlink(link_path.c_str());
-  close(slave);
-  close(master);
   return 0;
 }
 

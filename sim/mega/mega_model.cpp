@@ -206,6 +206,11 @@ void MegaModel::release() {
   drive_joints();
 }
 
+void MegaModel::set_coil_state(int i, int32_t half_steps, bool energised, bool moving) {
+  if (i < 0 || i >= kJoints) return;
+  steppers_[i].force_coil_state(half_steps, energised, moving);
+}
+
 void MegaModel::drive_joints() {
   for (int i = 0; i < kJoints; ++i) {
     const Stepper28byj48& s = steppers_[i];

@@ -101,6 +101,12 @@ class MegaModel {
   bool busy() const;
   void positions(int16_t out[kJoints]) const;
   void release();  // coils off
+  // Hardware in the loop: joint i's rotor is at `half_steps` (4096 per turn) with its coils on or
+  // off, as decoded from the real firmware's pins; the model's own stepper timing is bypassed.
+  // `moving`: the firmware is stepping it, so the motor has its moving torque, not its holding one.
+  void set_coil_state(int i, int32_t half_steps, bool energised, bool moving = false);
+  // Sensor registers of sample `sample_index` (the harness numbers samples by its own clock).
+  void accel_raw_at(int16_t out[3], uint64_t sample_index) const { accel_.read_raw(out, sample_index); }
   bool energised() const;
 
   void accel_raw(int16_t out[3]);      // ADXL345 LSBs with noise

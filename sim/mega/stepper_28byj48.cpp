@@ -59,6 +59,15 @@ void Stepper28byj48::update(double dt_s) {
   }
 }
 
+void Stepper28byj48::force_coil_state(int32_t half_steps, bool energised, bool moving) {
+  half_steps_ = half_steps;
+  target_half_steps_ = half_steps;
+  energised_ = energised;
+  external_moving_ = energised && moving;
+  speed_hs_ = 0.0;
+  phase_ = 0.0;
+}
+
 int32_t Stepper28byj48::position_steps() const {
   // Floor division so that the count is monotonic through zero.
   return half_steps_ >= 0 ? half_steps_ / 2 : -((-half_steps_ + 1) / 2);

@@ -25,10 +25,14 @@ class Stepper28byj48 {
   // Advances the coil sequence by dt_s of time.
   void update(double dt_s);
 
-  bool busy() const { return half_steps_ != target_half_steps_; }
+  bool busy() const { return half_steps_ != target_half_steps_ || external_moving_; }
   bool energised() const { return energised_; }
   // De-energises the coils; the position count stays (the gearbox keeps the shaft where it is).
   void release();
+  // Puts the rotor where external coil drive says it is (hardware in the loop: the real firmware
+  // steps the coils, so this model's own rate limit and ramp are bypassed). `moving` says whether
+  // the external drive is stepping it (the motor then has its moving torque, not its holding one).
+  void force_coil_state(int32_t half_steps, bool energised, bool moving = false);
 
   // Full steps the firmware has counted (rounded toward the start of the current half-step pair).
   int32_t position_steps() const;
@@ -48,6 +52,7 @@ class Stepper28byj48 {
   int32_t half_steps_ = 0;
   int32_t target_half_steps_ = 0;
   bool energised_ = false;
+  bool external_moving_ = false;  // set only by force_coil_state
 };
 
 }  // namespace gaitlab::sim
