@@ -334,3 +334,37 @@ TEST_CASE("a step rate limit below the firmware's rate is reported as rate_excee
   CHECK((*rate)["joint"] == 1);
   CHECK((*rate)["half_steps_per_s"].get<double>() > 100.0);
 }
+
+TEST_CASE("with the coils held, a silent host makes the firmware de-energise them within 300 ms") {
+  // hostd-killed above ends with idle coils already released; holding them makes the watchdog the
+  // only thing that can turn them off.
+  require_elf();
+  gaitlab::sim::AvrSimOptions options;
+  options.elf_path = kElf.string();
+  gaitlab::sim::AvrBoard board(options);
+  InProcessHost host(board);
+  board.run_for(0.3);
+  host.send(gaitlab::proto::Hello{gaitlab::proto::kProtocolVersion, gaitlab::proto::kSchemaHash, 7});
+  REQUIRE(host.run_until<gaitlab::proto::Capabilities>(2.0));
+  host.send(gaitlab::proto::ConfigSet{gaitlab::proto::ConfigKey::HoldCoils, 1});
+  const auto hold = host.run_until<gaitlab::proto::ConfigValue>(1.0);
+  REQUIRE(hold);
+  REQUIRE(hold->status == gaitlab::proto::Status::Ok);
+
+  gaitlab::proto::JointCommand cmd{};
+  cmd.mode = gaitlab::proto::CommandMode::RelativeSteps;
+  cmd.count = 6;
+  cmd.targets[1] = 20;
+  host.send(cmd);
+  REQUIRE(host.run_until<gaitlab::proto::SensorSample>(2.0));
+  // From here on the host says nothing at all.
+  const double silent_from = board.sim_time_s();
+  board.run_for(0.2);
+  CHECK(board.coils_energised());  // held, and the watchdog has not fired yet
+  while (board.coils_energised() && board.sim_time_s() - silent_from < 1.0) board.run_for(0.001);
+  const double off_after_ms = (board.sim_time_s() - silent_from) * 1000.0;
+  INFO("coils off " << off_after_ms << " ms after the host fell silent");
+  CHECK_FALSE(board.coils_energised());
+  CHECK(off_after_ms >= 240.0);
+  CHECK(off_after_ms <= 300.0);
+}
