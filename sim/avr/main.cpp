@@ -65,12 +65,6 @@ int run_pty(const AvrSimOptions& options, const std::string& link_path, bool rea
   return board.running() ? 0 : 1;
 }
 
-template <typename T>
-void send_to(AvrBoard& board, const T& msg, proto::FrameWriter& writer) {
-  uint8_t buf[proto::kMaxWireFrame];
-  const size_t n = writer.write(msg, buf, sizeof buf);
-  board.receive_from_host(buf, n);
-}
 
 // An in-process host: HELLO, then the seed's actions (one motor, 10 steps either way) every 50 ms
 // and heartbeats every 100 ms of simulated time, so the firmware runs as it would under training.
@@ -87,19 +81,19 @@ int run_bench(const AvrSimOptions& options, double seconds) {
   uint8_t sink[512];
   // The board talks first after reset (SPEC §6: hostd waits for its first heartbeat).
   board.run_for(0.3);
-  send_to(board, proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 1}, writer);
+  gaitlab::sim::send_host_frame(board, proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 1}, writer);
   const uint64_t cycles0 = board.cycles();
   const double sim0 = board.sim_time_s();
   const double t0 = gaitlab::sim::wall_now_s();
   double elapsed = 0.0;
   int tick = 0;
   while (elapsed < seconds && board.running()) {
-    if (tick % 2 == 0) send_to(board, proto::Heartbeat{}, writer);
+    if (tick % 2 == 0) gaitlab::sim::send_host_frame(board, proto::Heartbeat{}, writer);
     proto::JointCommand cmd{};
     cmd.mode = proto::CommandMode::RelativeSteps;
     cmd.count = gaitlab::sim::MegaModel::kJoints;
     cmd.targets[joint(rng)] = static_cast<int16_t>(sign(rng) ? 10 : -10);
-    send_to(board, cmd, writer);
+    gaitlab::sim::send_host_frame(board, cmd, writer);
     board.run_for(0.05);
     while (board.take_for_host(sink, sizeof sink) > 0) {
     }

@@ -6,7 +6,7 @@ target_link_libraries(gaitlab_emu PUBLIC gaitlab_node gaitlab_sim_mega nlohmann_
 add_executable(gaitlab-emu main.cpp)
 target_link_libraries(gaitlab-emu PRIVATE gaitlab_emu gaitlab_pty CLI11::CLI11)
 
-# The pty side of an emulated serial port, shared with sim/avr's gaitlab-avr-sim.
+# The pty side of an emulated serial port and the benches' host frames, shared with sim/avr.
 add_library(gaitlab_pty STATIC pty_port.cpp)
 target_include_directories(gaitlab_pty PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gaitlab_pty PUBLIC nlohmann_json::nlohmann_json util)
+target_link_libraries(gaitlab_pty PUBLIC gaitlab_common nlohmann_json::nlohmann_json util)

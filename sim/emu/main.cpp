@@ -65,18 +65,12 @@ int run_pty(const EmuOptions& options, const std::string& link_path) {
   return 0;
 }
 
-template <typename T>
-void send_to(Emulator& emu, const T& msg, proto::FrameWriter& writer) {
-  uint8_t buf[proto::kMaxWireFrame];
-  const size_t n = writer.write(msg, buf, sizeof buf);
-  emu.receive_from_host(buf, n);
-}
 
 int run_bench(const EmuOptions& options, double seconds) {
   Emulator emu(options);
   proto::FrameWriter writer;
   proto::Hello hello{proto::kProtocolVersion, proto::kSchemaHash, 1};
-  send_to(emu, hello, writer);
+  gaitlab::sim::send_host_frame(emu, hello, writer);
   std::mt19937 rng(static_cast<uint32_t>(options.seed));
   std::uniform_int_distribution<int> joint(0, gaitlab::sim::MegaModel::kJoints - 1);
   std::uniform_int_distribution<int> sign(0, 1);
@@ -90,12 +84,12 @@ int run_bench(const EmuOptions& options, double seconds) {
     cmd.mode = proto::CommandMode::RelativeSteps;
     cmd.count = gaitlab::sim::MegaModel::kJoints;
     cmd.targets[joint(rng)] = static_cast<int16_t>(sign(rng) ? 10 : -10);
-    send_to(emu, cmd, writer);
+    gaitlab::sim::send_host_frame(emu, cmd, writer);
     emu.advance(0.0);
     while (emu.take_for_host(sink, sizeof sink) > 0) {
     }
     proto::Heartbeat hb{};
-    send_to(emu, hb, writer);
+    gaitlab::sim::send_host_frame(emu, hb, writer);
     elapsed = wall_now_s() - t0;
   }
   const double steps = static_cast<double>(emu.physics_steps() - steps0);

@@ -9,6 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/frame.hpp"
+
 namespace gaitlab::sim {
 
 class PtyPort {
@@ -53,5 +55,14 @@ class SignalPipe {
 void print_event(const nlohmann::json& event);
 
 double wall_now_s();  // steady clock
+
+// The benches' own host: encodes `msg` as the next frame of `writer` and hands it to a simulated
+// board (the Emulator or the AvrBoard: anything with receive_from_host).
+template <typename Board, typename Message>
+void send_host_frame(Board& board, const Message& msg, proto::FrameWriter& writer) {
+  uint8_t buf[proto::kMaxWireFrame];
+  const size_t n = writer.write(msg, buf, sizeof buf);
+  board.receive_from_host(buf, n);
+}
 
 }  // namespace gaitlab::sim
