@@ -40,6 +40,7 @@ class MegaBalanceTask : public Env {
   MegaBalanceTask(Robot& robot, const MegaBalanceConfig& config);
   const EnvSpec& spec() const override { return spec_; }
   std::vector<float> reset() override;
+  using Env::step;
   StepResult step(int action) override;
 
   // Maps an action to (joint, signed steps): actions 0..5 turn joints 0..5 forward, 6..11 backward.

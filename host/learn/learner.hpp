@@ -21,6 +21,11 @@ class TrainContext {
   virtual ~TrainContext() = default;
   // True once the budget is spent or the user pressed Ctrl-C; the loop then checkpoints and returns.
   virtual bool should_stop(int64_t total_steps, int64_t episodes) const = 0;
+  // Population learners (NEAT, ARS) also count generations / iterations; the default ignores them.
+  virtual bool should_stop(int64_t total_steps, int64_t episodes, int64_t generations) const {
+    (void)generations;
+    return should_stop(total_steps, episodes);
+  }
   // One line of log.jsonl, and the progress display.
   virtual void on_episode(const EpisodeStats& stats) = 0;
   // Atomically replaces the run's checkpoint with `state` (write-then-rename).

@@ -24,6 +24,7 @@ void install_stop_handlers();
 class RunContext : public TrainContext {
  public:
   RunContext(RunDir& run, const Budget& budget, FILE* progress_out);
+  using TrainContext::should_stop;
   bool should_stop(int64_t total_steps, int64_t episodes) const override;
   void on_episode(const EpisodeStats& stats) override;
   void save_checkpoint(const nlohmann::json& state) override;
