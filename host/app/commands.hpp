@@ -20,7 +20,7 @@ struct TrainArgs {
   std::string learner = "dqn";
   ConnectOptions connect;
   bool emulate = false;
-  Budget budget{3000, 0, 0};
+  Budget budget{3000, 0, 0, 0};
   uint64_t seed = 1;
   std::filesystem::path runs_root = "runs";
   std::optional<std::filesystem::path> config_file;

@@ -48,6 +48,15 @@ bool RunContext::should_stop(int64_t total_steps, int64_t episodes) const {
   return true;
 }
 
+bool RunContext::should_stop(int64_t total_steps, int64_t episodes, int64_t generations) const {
+  if (should_stop(total_steps, episodes)) return true;
+  if (budget_.generations > 0 && generations >= budget_.generations) {
+    stop_reason_ = "generations";
+    return true;
+  }
+  return false;
+}
+
 void RunContext::on_episode(const EpisodeStats& s) {
   nlohmann::json line = {{"episode", s.episode},
                          {"episode_return", s.episode_return},

@@ -12,9 +12,10 @@
 namespace gaitlab::host {
 
 struct Budget {
-  int64_t steps = 0;     // 0 = no limit
-  int64_t episodes = 0;  // 0 = no limit
-  double minutes = 0;    // 0 = no limit
+  int64_t steps = 0;        // 0 = no limit
+  int64_t episodes = 0;     // 0 = no limit
+  int64_t generations = 0;  // population learners' generations / iterations; 0 = no limit
+  double minutes = 0;       // 0 = no limit
 };
 
 // Set by the SIGINT/SIGTERM handler; the loop notices it between steps, checkpoints and returns.
@@ -24,13 +25,14 @@ void install_stop_handlers();
 class RunContext : public TrainContext {
  public:
   RunContext(RunDir& run, const Budget& budget, FILE* progress_out);
-  using TrainContext::should_stop;
   bool should_stop(int64_t total_steps, int64_t episodes) const override;
+  bool should_stop(int64_t total_steps, int64_t episodes, int64_t generations) const override;
   void on_episode(const EpisodeStats& stats) override;
   void save_checkpoint(const nlohmann::json& state) override;
   void save_policy(const nlohmann::json& policy) override;
 
-  // Why the loop stopped, for the final message: "steps", "episodes", "minutes", "interrupted".
+  // Why the loop stopped, for the final message: "steps", "episodes", "generations", "minutes",
+  // "interrupted".
   const char* stop_reason() const { return stop_reason_; }
   int64_t episodes_logged() const { return episodes_logged_; }
   const EpisodeStats& first() const { return first_; }

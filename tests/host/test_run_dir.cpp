@@ -83,6 +83,10 @@ TEST_CASE("the run context stops at the first budget that is spent and logs ever
   CHECK(std::string(ctx.stop_reason()) == "steps");
   CHECK(ctx.should_stop(0, 5));
   CHECK(std::string(ctx.stop_reason()) == "episodes");
+  RunContext generational(run, Budget{0, 0, 3, 0}, nullptr);
+  CHECK_FALSE(generational.should_stop(1000, 10, 2));
+  CHECK(generational.should_stop(1000, 10, 3));
+  CHECK(std::string(generational.stop_reason()) == "generations");
   EpisodeStats s;
   s.episode = 0;
   s.reward_window = 0.25;
