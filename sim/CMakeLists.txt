@@ -3,3 +3,4 @@
 add_subdirectory(mega)
 add_subdirectory(emu)
 add_subdirectory(avr)
+add_subdirectory(walker)
