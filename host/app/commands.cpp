@@ -7,6 +7,7 @@
 
 #include "host/app/train_config.hpp"
 #include "host/env/mega_balance.hpp"
+#include "host/env/walker_task.hpp"
 #include "host/learn/bench.hpp"
 #include "host/config/config_error.hpp"
 #include "host/learn/dqn.hpp"
@@ -72,6 +73,14 @@ nlohmann::json sample_json(const RobotSample& s) {
 
 }  // namespace
 
+Budget default_budget(const std::string& learner) {
+  Budget b;
+  if (learner == "dqn") b.steps = 3000;
+  if (learner == "neat" || learner == "ars") b.generations = 20;
+  if (learner == "ddpg") b.steps = 50000;
+  return b;
+}
+
 int run_train(const TrainArgs& args) {
   check_backend_flags(args.connect, args.emulate);
   TrainConfig config;
@@ -86,9 +95,19 @@ int run_train(const TrainArgs& args) {
     checkpoint = run->read_checkpoint();
     if (!checkpoint) throw std::runtime_error(args.resume->string() + " has no checkpoint to resume from");
   } else {
-    config = load_train_config(args.config_file, args.preset);
+    config = load_train_config(args.config_file, args.preset, args.learner, args.task);
     config.robot = args.robot;
-    config.learner = args.learner;
+    if (config.task == "walker" && args.connect.port) {
+      throw ConfigError("--task walker is simulated only (in-process); it cannot go with --port " + *args.connect.port);
+    }
+    if (config.task == "walker" && config.learner == "dqn") {
+      throw ConfigError("--learner dqn on --task walker needs a discretised action space, not written yet; "
+                        "use --learner neat, ars or ddpg");
+    }
+    if (config.task == "mega-balance" && config.learner != "dqn") {
+      throw ConfigError("--learner " + config.learner + " on --task mega-balance: only dqn so far (" +
+                        config.learner + " runs on --task walker)");
+    }
     run.emplace(RunDir::create(args.runs_root, make_run_id(config.task, config.learner, seed)));
   }
 
@@ -96,30 +115,56 @@ int run_train(const TrainArgs& args) {
   connect.robot = config.robot;
   connect.seed = seed;
   connect.emulator_events = run->path() / "emulator.jsonl";
+  const Backend backend = config.task == "walker" ? Backend::EmulatorInProcess
+                          : connect.port          ? Backend::Port
+                          : connect.in_process    ? Backend::EmulatorInProcess
+                                                  : Backend::EmulatorPty;
 
+  const Budget budget = args.budget.steps || args.budget.episodes || args.budget.generations || args.budget.minutes
+                            ? args.budget
+                            : default_budget(config.learner);
   nlohmann::json saved = to_json(config);
   saved["run"] = {{"seed", seed},
                   {"port", connect.port ? *connect.port : ""},
-                  {"backend", backend_name(connect.port       ? Backend::Port
-                                          : connect.in_process ? Backend::EmulatorInProcess
-                                                               : Backend::EmulatorPty)},
-                  {"budget", {{"steps", args.budget.steps}, {"episodes", args.budget.episodes}, {"minutes", args.budget.minutes}}}};
+                  {"backend", backend_name(backend)},
+                  {"threads", args.threads},
+                  {"budget",
+                   {{"steps", budget.steps},
+                    {"episodes", budget.episodes},
+                    {"generations", budget.generations},
+                    {"minutes", budget.minutes}}}};
   if (!args.resume) run->write_config(saved);
 
   install_stop_handlers();
-  Connection conn = connect_robot(connect);
-  MegaBalanceTask task(*conn.robot, config.task_config);
-
   FILE* progress = args.quiet ? nullptr : stderr;
-  if (progress) {
-    const std::string where = conn.backend == Backend::EmulatorPty ? "gaitlab-emu over " + conn.robot->describe()
-                                                                     : conn.robot->describe();
-    std::fprintf(progress, "hostd: training %s on %s, run %s\n", config.learner.c_str(), where.c_str(),
-                 run->path().c_str());
+  RunContext ctx(*run, budget, progress);
+  const nlohmann::json* resume_from = checkpoint ? &*checkpoint : nullptr;
+  const int threads = std::max(1, args.threads);
+
+  if (config.task == "walker") {
+    if (progress) {
+      std::fprintf(progress, "hostd: training %s on the walker (in-process, %d threads), run %s\n",
+                   config.learner.c_str(), threads, run->path().c_str());
+    }
+    const EnvFactory factory = walker_factory();
+    if (config.learner == "neat") train_neat(factory, config.neat, seed, ctx, threads, resume_from);
+    if (config.learner == "ars") train_ars(factory, config.ars, seed, ctx, threads, resume_from);
+    if (config.learner == "ddpg") {
+      const auto env = factory(seed);
+      train_ddpg(*env, config.ddpg, seed, ctx, resume_from);
+    }
+  } else {
+    Connection conn = connect_robot(connect);
+    MegaBalanceTask task(*conn.robot, config.mega_balance);
+    if (progress) {
+      const std::string where = conn.backend == Backend::EmulatorPty ? "gaitlab-emu over " + conn.robot->describe()
+                                                                       : conn.robot->describe();
+      std::fprintf(progress, "hostd: training %s on %s, run %s\n", config.learner.c_str(), where.c_str(),
+                   run->path().c_str());
+    }
+    train_dqn(task, config.dqn, seed, ctx, resume_from);
+    conn.robot->stop();
   }
-  RunContext ctx(*run, args.budget, progress);
-  train_dqn(task, config.dqn, seed, ctx, checkpoint ? &*checkpoint : nullptr);
-  conn.robot->stop();
   if (progress && ::isatty(::fileno(progress))) std::fputc('\n', progress);
 
   std::string plot_error;
@@ -135,6 +180,8 @@ int run_train(const TrainArgs& args) {
     std::printf("total_steps: %lld\n", static_cast<long long>(log.back().value("total_steps", 0LL)));
     std::printf("reward_window_first: %.4f\n", log.front().value("reward_window", 0.0));
     std::printf("reward_window_last: %.4f\n", log.back().value("reward_window", 0.0));
+    std::printf("return_first: %.4f\n", log.front().value("episode_return", 0.0));
+    std::printf("return_last: %.4f\n", log.back().value("episode_return", 0.0));
   }
   std::printf("policy: %s\n", run->policy_path().c_str());
   if (plotted) std::printf("curve: %s\n", run->curve_path().c_str());
@@ -147,9 +194,9 @@ int run_eval(const EvalArgs& args) {
   MegaBalanceConfig task_config;
   const fs::path sibling = args.policy.parent_path() / "config.json";
   if (args.config_file) {
-    task_config = load_train_config(args.config_file, std::nullopt).task_config;
+    task_config = load_train_config(args.config_file, std::nullopt, "dqn", "mega-balance").mega_balance;
   } else if (fs::exists(sibling)) {
-    task_config = train_config_from_json(read_json_file(sibling, "config")).task_config;
+    task_config = train_config_from_json(read_json_file(sibling, "config")).mega_balance;
   }
   ConnectOptions connect = args.connect;
   connect.seed = args.seed;
@@ -239,11 +286,18 @@ int run_probe(const ProbeArgs& args) {
 }
 
 int run_bench(const BenchArgs& args) {
+  nlohmann::json result;
   if (args.name == "dqn-update") {
-    std::printf("%s\n", bench_dqn_update(args.seconds).dump().c_str());
-    return kExitOk;
+    result = bench_dqn_update(args.seconds);
+  } else if (args.name == "walker-steps") {
+    result = bench_walker_steps(args.seconds);
+  } else if (args.name == "neat-xor") {
+    result = bench_neat_xor(args.seeds, std::max(1, args.threads));
+  } else {
+    throw ConfigError("bench: unknown benchmark '" + args.name + "' (known: dqn-update, walker-steps, neat-xor)");
   }
-  throw ConfigError("bench: unknown benchmark '" + args.name + "' (known: dqn-update)");
+  std::printf("%s\n", result.dump().c_str());
+  return kExitOk;
 }
 
 }  // namespace gaitlab::host

@@ -17,15 +17,17 @@ constexpr int kExitUsage = 2;
 
 struct TrainArgs {
   std::string robot = "mega";
+  std::string task = "mega-balance";
   std::string learner = "dqn";
   ConnectOptions connect;
   bool emulate = false;
-  Budget budget{3000, 0, 0, 0};
+  Budget budget{};  // all zero: the learner's default_budget
   uint64_t seed = 1;
   std::filesystem::path runs_root = "runs";
   std::optional<std::filesystem::path> config_file;
   std::optional<std::string> preset;
   std::optional<std::filesystem::path> resume;
+  int threads = 1;  // population learners evaluate this many genomes / directions at once
   bool quiet = false;
 };
 
@@ -48,7 +50,12 @@ struct ProbeArgs {
 struct BenchArgs {
   std::string name;
   double seconds = 3.0;
+  int seeds = 20;   // neat-xor
+  int threads = 1;  // neat-xor
 };
+
+// When no budget flag is given: dqn 3000 steps, neat and ars 20 generations, ddpg 50 000 steps.
+Budget default_budget(const std::string& learner);
 
 int run_train(const TrainArgs& args);
 int run_eval(const EvalArgs& args);

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "host/app/commands.hpp"
+#include "host/app/train_config.hpp"
 #include "host/config/config_error.hpp"
 #include "host/link/robot.hpp"
 
@@ -22,21 +23,33 @@ int main(int argc, char** argv) {
 
   TrainArgs train;
   CLI::App* train_cmd = app.add_subcommand("train", "Train a learner on a robot; writes runs/<id>/");
-  train_cmd->add_option("--robot", train.robot, "Robot: mega")->check(CLI::IsMember({"mega"}));
-  train_cmd->add_option("--learner", train.learner, "Learner: dqn")->check(CLI::IsMember({"dqn"}));
+  train_cmd->add_option("--robot", train.robot, "Robot: mega")->check(CLI::IsMember({"mega"}))->capture_default_str();
+  train_cmd->add_option("--task", train.task, "Task: mega-balance (the robot), walker (simulated only)")
+      ->check(CLI::IsMember(kTasks))
+      ->capture_default_str();
+  train_cmd->add_option("--learner", train.learner, "Learner: dqn (mega-balance); neat, ars, ddpg (walker)")
+      ->check(CLI::IsMember(kLearners))
+      ->capture_default_str();
   train_cmd->add_option("--port", train.connect.port,
                         "Serial device (/dev/ttyUSB0), pty, or tcp://host:port; omit to emulate");
   train_cmd->add_flag("--emulate", train.emulate, "Train on the emulator (the default without --port)");
   train_cmd->add_flag("--in-process", train.connect.in_process,
                       "With --emulate: run the emulator inside hostd instead of over a pty");
   train_cmd->add_option("--baud", train.connect.baud, "Serial baud rate")->capture_default_str();
-  train_cmd->add_option("--steps", train.budget.steps, "Step budget (0: none)")->capture_default_str();
+  train_cmd->add_option("--steps", train.budget.steps,
+                        "Step budget; without any budget flag: dqn 3000 steps, neat/ars 20 generations, ddpg 50000 steps");
   train_cmd->add_option("--episodes", train.budget.episodes, "Episode budget (0: none)");
+  train_cmd->add_option("--generations", train.budget.generations,
+                        "Generation / iteration budget of neat and ars (0: none)");
   train_cmd->add_option("--minutes", train.budget.minutes, "Wall-time budget in minutes (0: none)");
+  train_cmd->add_option("--threads", train.threads, "Parallel evaluations for neat and ars")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   train_cmd->add_option("--seed", train.seed, "Seed of the learner and the emulator")->capture_default_str();
   train_cmd->add_option("--run-dir", train.runs_root, "Where runs/<id>/ go")->capture_default_str();
   train_cmd->add_option("--config", train.config_file, "JSON config: {preset, task, dqn}");
-  train_cmd->add_option("--preset", train.preset, "Learner preset (dqn: seed002, modern)");
+  train_cmd->add_option("--preset", train.preset,
+                        "Learner preset (dqn: seed002, modern; neat: seed004, xor; ars: walker; ddpg: walker, cleanrl)");
   train_cmd->add_option("--resume", train.resume, "Continue the run in this directory from its checkpoint");
   train_cmd->add_flag("--quiet", train.quiet, "No progress output");
 
@@ -60,8 +73,12 @@ int main(int argc, char** argv) {
 
   BenchArgs bench;
   CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmarks; each prints one JSON object");
-  bench_cmd->add_option("name", bench.name, "dqn-update")->required()->check(CLI::IsMember({"dqn-update"}));
+  bench_cmd->add_option("name", bench.name, "dqn-update, walker-steps, neat-xor")
+      ->required()
+      ->check(CLI::IsMember({"dqn-update", "walker-steps", "neat-xor"}));
   bench_cmd->add_option("--seconds", bench.seconds, "How long to measure")->capture_default_str();
+  bench_cmd->add_option("--seeds", bench.seeds, "neat-xor: seeds 1..N")->check(CLI::Range(1, 1000))->capture_default_str();
+  bench_cmd->add_option("--threads", bench.threads, "neat-xor: parallel evaluations")->check(CLI::Range(1, 64))->capture_default_str();
 
   try {
     app.parse(argc, argv);

@@ -1,5 +1,6 @@
 #include "host/app/train_config.hpp"
 
+#include <algorithm>
 #include <fstream>
 
 #include "host/config/config_error.hpp"
@@ -8,41 +9,74 @@ namespace gaitlab::host {
 
 namespace {
 
-TrainConfig from_json_with_preset(const nlohmann::json& j, const std::optional<std::string>& preset_override) {
+std::string joined(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+void require_member(const std::string& key, const nlohmann::json& v, const std::vector<std::string>& known) {
+  if (!v.is_string() || std::find(known.begin(), known.end(), v.get<std::string>()) == known.end()) {
+    throw ConfigError("config." + key + ": " + v.dump() + " is not one of " + joined(known));
+  }
+}
+
+TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>& preset_override,
+                      const std::string& learner, const std::string& task) {
   if (!j.is_object()) throw ConfigError("config: " + j.dump() + " is not a JSON object");
+  std::vector<std::string> known_keys = {"preset", "robot", "learner", "task_name", "task"};
+  known_keys.insert(known_keys.end(), kLearners.begin(), kLearners.end());
   for (const auto& [key, value] : j.items()) {
-    if (key != "preset" && key != "task" && key != "dqn" && key != "robot" && key != "learner") {
-      throw ConfigError("config." + key + ": unknown key (value " + value.dump() +
-                        "); known: preset, robot, learner, task, dqn");
+    if (std::find(known_keys.begin(), known_keys.end(), key) == known_keys.end()) {
+      throw ConfigError("config." + key + ": unknown key (value " + value.dump() + "); known: " + joined(known_keys));
     }
   }
+  require_member("learner", nlohmann::json(learner), kLearners);
+  require_member("task_name", nlohmann::json(task), kTasks);
+  if (j.contains("robot")) require_member("robot", j["robot"], {"mega"});
+  if (j.contains("learner") && j["learner"] != learner) {
+    throw ConfigError("config.learner: " + j["learner"].dump() + " disagrees with --learner " + learner);
+  }
+
   TrainConfig c;
-  if (j.contains("robot")) {
-    if (!j["robot"].is_string() || j["robot"] != "mega") {
-      throw ConfigError("config.robot: " + j["robot"].dump() + " is not a known robot (mega)");
-    }
-  }
-  if (j.contains("learner")) {
-    if (!j["learner"].is_string() || j["learner"] != "dqn") {
-      throw ConfigError("config.learner: " + j["learner"].dump() + " is not a known learner (dqn)");
-    }
-  }
+  c.learner = learner;
+  c.task = task;
+  c.preset = default_preset(learner);
   if (j.contains("preset")) {
     if (!j["preset"].is_string()) throw ConfigError("config.preset: " + j["preset"].dump() + " is not a string");
     c.preset = j["preset"].get<std::string>();
   }
   if (preset_override) c.preset = *preset_override;
-  c.dqn = dqn_preset(c.preset);
+  // Only the chosen learner's preset is resolved: a preset name means nothing to the others.
+  if (learner == "dqn") c.dqn = dqn_preset(c.preset);
+  if (learner == "neat") c.neat = neat_preset(c.preset);
+  if (learner == "ars") c.ars = ars_preset(c.preset);
+  if (learner == "ddpg") c.ddpg = ddpg_preset(c.preset);
   if (j.contains("dqn")) c.dqn = dqn_config_from_json(j["dqn"], c.dqn);
-  if (j.contains("task")) c.task_config = mega_balance_config_from_json(j["task"], c.task_config);
+  if (j.contains("neat")) c.neat = neat_config_from_json(j["neat"], c.neat);
+  if (j.contains("ars")) c.ars = ars_config_from_json(j["ars"], c.ars);
+  if (j.contains("ddpg")) c.ddpg = ddpg_config_from_json(j["ddpg"], c.ddpg);
+  if (j.contains("task")) {
+    if (task != "mega-balance") {
+      throw ConfigError("config.task: task " + task + " has no settings (value " + j["task"].dump() + ")");
+    }
+    c.mega_balance = mega_balance_config_from_json(j["task"], c.mega_balance);
+  }
   return c;
 }
 
 }  // namespace
 
+std::string default_preset(const std::string& learner) {
+  if (learner == "dqn") return "seed002";
+  if (learner == "neat") return "seed004";
+  return "walker";
+}
+
 TrainConfig load_train_config(const std::optional<std::filesystem::path>& file,
-                              const std::optional<std::string>& preset_override) {
-  if (!file) return from_json_with_preset(nlohmann::json::object(), preset_override);
+                              const std::optional<std::string>& preset_override, const std::string& learner,
+                              const std::string& task) {
+  if (!file) return from_json(nlohmann::json::object(), preset_override, learner, task);
   std::ifstream in(*file);
   if (!in) throw ConfigError("config file " + file->string() + ": cannot be read");
   nlohmann::json j;
@@ -52,24 +86,28 @@ TrainConfig load_train_config(const std::optional<std::filesystem::path>& file,
     throw ConfigError("config file " + file->string() + ": not valid JSON (" + e.what() + ")");
   }
   try {
-    return from_json_with_preset(j, preset_override);
+    return from_json(j, preset_override, learner, task);
   } catch (const ConfigError& e) {
     throw ConfigError("config file " + file->string() + ": " + e.what());
   }
 }
 
 nlohmann::json to_json(const TrainConfig& c) {
-  return {{"robot", c.robot},
-          {"learner", c.learner},
-          {"preset", c.preset},
-          {"task", to_json(c.task_config)},
-          {"dqn", to_json(c.dqn)}};
+  nlohmann::json j = {{"robot", c.robot}, {"task_name", c.task}, {"learner", c.learner}, {"preset", c.preset}};
+  if (c.task == "mega-balance") j["task"] = to_json(c.mega_balance);
+  if (c.learner == "dqn") j["dqn"] = to_json(c.dqn);
+  if (c.learner == "neat") j["neat"] = to_json(c.neat);
+  if (c.learner == "ars") j["ars"] = to_json(c.ars);
+  if (c.learner == "ddpg") j["ddpg"] = to_json(c.ddpg);
+  return j;
 }
 
 TrainConfig train_config_from_json(const nlohmann::json& j) {
   nlohmann::json copy = j;
   copy.erase("run");
-  return from_json_with_preset(copy, std::nullopt);
+  const std::string learner = copy.value("learner", "dqn");
+  const std::string task = copy.value("task_name", "mega-balance");
+  return from_json(copy, std::nullopt, learner, task);
 }
 
 }  // namespace gaitlab::host

@@ -1,32 +1,48 @@
 #pragma once
-// The effective configuration of a run: preset, then the config file, then command-line flags. It is
-// written to runs/<id>/config.json whole, so a run can be resumed or repeated from that file alone.
+// The effective configuration of a run: the learner's preset, then the config file, then command-line
+// flags. It is written to runs/<id>/config.json whole, so a run can be resumed or repeated from that
+// file alone.
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
 #include "host/env/mega_balance.hpp"
+#include "host/learn/ars.hpp"
+#include "host/learn/ddpg.hpp"
 #include "host/learn/dqn.hpp"
+#include "host/learn/neat.hpp"
 
 namespace gaitlab::host {
 
+// Tasks and learners hostd knows, in the order --help lists them.
+inline const std::vector<std::string> kTasks = {"mega-balance", "walker"};
+inline const std::vector<std::string> kLearners = {"dqn", "neat", "ars", "ddpg"};
+
 struct TrainConfig {
   std::string robot = "mega";
-  std::string learner = "dqn";
   std::string task = "mega-balance";
-  std::string preset = "seed002";
-  MegaBalanceConfig task_config;
+  std::string learner = "dqn";
+  std::string preset;  // the learner's preset; empty until resolved (default_preset)
+  MegaBalanceConfig mega_balance;
   DqnConfig dqn;
+  NeatConfig neat;
+  ArsConfig ars;
+  DdpgConfig ddpg;
 };
 
-// Reads a config file: {"preset": "...", "task": {...}, "dqn": {...}}. `preset_override` (from
-// --preset) wins over the file's. Throws ConfigError naming the file, the key and the value.
+// dqn: seed002, neat: seed004, ars: walker, ddpg: walker.
+std::string default_preset(const std::string& learner);
+
+// Reads a config file: {"preset": "...", "task": {...mega-balance...}, "<learner>": {...}} for the
+// given learner and task. `preset_override` (from --preset) wins over the file's. Throws ConfigError
+// naming the file, the key and the value.
 TrainConfig load_train_config(const std::optional<std::filesystem::path>& file,
-                              const std::optional<std::string>& preset_override);
+                              const std::optional<std::string>& preset_override, const std::string& learner,
+                              const std::string& task);
 
 nlohmann::json to_json(const TrainConfig& c);
-// The inverse, for --resume: the run's own config.json.
+// The inverse, for --resume and eval: the run's own config.json.
 TrainConfig train_config_from_json(const nlohmann::json& j);
 
 }  // namespace gaitlab::host

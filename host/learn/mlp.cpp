@@ -89,6 +89,21 @@ void Mlp::backward(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, MlpWorkspa
   }
 }
 
+void Mlp::backward_input(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, MlpWorkspace& ws,
+                         Eigen::MatrixXf& grad_input) const {
+  const int layers = layer_count();
+  ws.deltas.resize(static_cast<size_t>(layers));
+  ws.deltas[static_cast<size_t>(layers) - 1] = grad_out;
+  for (int l = layers - 1; l > 0; --l) {
+    Eigen::MatrixXf& prev = ws.deltas[static_cast<size_t>(l) - 1];
+    prev.resize(sizes_[l], grad_out.cols());
+    prev.noalias() = weight(l).transpose() * ws.deltas[static_cast<size_t>(l)];
+    prev = (ws.activations[static_cast<size_t>(l)].array() > 0.0f).select(prev, 0.0f);
+  }
+  grad_input.resize(sizes_[0], grad_out.cols());
+  grad_input.noalias() = weight(0).transpose() * ws.deltas[0];
+}
+
 nlohmann::json Mlp::to_json() const {
   nlohmann::json weights = nlohmann::json::array();
   nlohmann::json biases = nlohmann::json::array();

@@ -43,6 +43,10 @@ class Mlp {
   // After forward(x, ws): grad_out = dLoss/doutput (output_size x batch). Writes dLoss/dparams
   // (param_count floats, same layout as params()) into grad, overwriting it.
   void backward(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, MlpWorkspace& ws, float* grad) const;
+  // After forward(x, ws): dLoss/dinput (input_size x batch) into grad_input, parameters untouched.
+  // DDPG's actor step needs dQ/da, the gradient of the critic with respect to its action inputs.
+  void backward_input(const Eigen::Ref<const Eigen::MatrixXf>& grad_out, MlpWorkspace& ws,
+                      Eigen::MatrixXf& grad_input) const;
 
   // {"layers":[6,24,...],"hidden_activation":"relu","output_activation":"linear",
   //  "weights":[[[row]...]...],"biases":[[...]...]} - readable, exact for floats.

@@ -252,3 +252,54 @@ TEST_CASE("bad command lines and configs exit 2 and name the key and the value")
   CHECK_FALSE(fs::exists(fs::path("runs") / "never"));
   fs::remove_all(dir);
 }
+
+TEST_CASE("neat, ars and ddpg train on the walker in-process and leave a policy and a checkpoint") {
+  const fs::path root = fresh_dir("walker");
+  const std::vector<std::vector<std::string>> runs = {
+      {"--learner", "neat", "--generations", "2", "--threads", "2"},
+      {"--learner", "ars", "--generations", "2", "--threads", "2"},
+      {"--learner", "ddpg", "--steps", "1200"},
+  };
+  for (const auto& extra : runs) {
+    const fs::path dir = root / extra[1];
+    std::vector<std::string> args = {bin("hostd"), "train", "--task", "walker", "--quiet", "--run-dir", dir.string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    ChildProcess train(args);
+    const auto code = train.wait_exit(120s);
+    INFO(extra[1] << ": " << train.err());
+    REQUIRE(code == 0);
+    const auto run = run_dir_in(dir);
+    REQUIRE(run);
+    CHECK_THAT(run->filename().string(), Catch::StartsWith("walker__" + extra[1] + "__1__"));
+    CHECK(fs::exists(*run / "policy.json"));
+    CHECK(fs::exists(*run / "checkpoints" / "latest.json"));
+    const auto log = read_jsonl(*run / "log.jsonl");
+    if (extra[1] != "ddpg") CHECK(log.size() == 2);  // one line per generation / iteration
+    REQUIRE_FALSE(log.empty());
+    CHECK(log.back().contains("episode_return"));
+    const auto policy = nlohmann::json::parse(std::ifstream(*run / "policy.json"));
+    CHECK(policy["learner"] == extra[1]);
+  }
+
+  ChildProcess with_port({bin("hostd"), "train", "--task", "walker", "--learner", "ars", "--port", "/dev/ttyUSB0"});
+  REQUIRE(with_port.wait_exit(20s) == 2);
+  CHECK_THAT(with_port.err(), Catch::Contains("--port /dev/ttyUSB0"));
+  fs::remove_all(root);
+}
+
+TEST_CASE("hostd bench neat-xor and walker-steps print one JSON object each") {
+  ChildProcess xor_bench({bin("hostd"), "bench", "neat-xor", "--seeds", "3"});
+  REQUIRE(xor_bench.wait_exit(60s) == 0);
+  const auto x = nlohmann::json::parse(xor_bench.out());
+  CHECK(x["bench"] == "neat-xor");
+  CHECK(x["solved"] == 3);
+  for (const char* key : {"generations_median", "generations_worst", "evaluations_median", "evaluations_per_s", "wall_s"}) {
+    CHECK(x.contains(key));
+  }
+  ChildProcess walker_bench({bin("hostd"), "bench", "walker-steps", "--seconds", "0.5"});
+  REQUIRE(walker_bench.wait_exit(60s) == 0);
+  const auto w = nlohmann::json::parse(walker_bench.out());
+  CHECK(w["bench"] == "walker-steps");
+  CHECK(w["steps_per_s_single"].get<double>() > 0);
+  CHECK(w["steps_per_s_all"].get<double>() > 0);
+}

@@ -1,0 +1,859 @@
+// NEAT in one file, CleanRL order: presets and config parsing, genomes and their operators, the
+// network, the population loop (evaluate, speciate, reproduce), checkpoints, then the training loop
+// and the XOR benchmark.
+#include "host/learn/neat.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+
+#include "host/config/config_fields.hpp"
+#include "host/learn/thread_pool.hpp"
+
+namespace gaitlab::host {
+
+// ---------------------------------------------------------------------------------------------
+// Config
+// ---------------------------------------------------------------------------------------------
+
+NeatConfig neat_preset(const std::string& name) {
+  if (name == "xor") return NeatConfig{};  // the struct defaults are the paper's XOR setup
+  if (name == "seed004") {
+    // Seed 004's walker network: 24 inputs fully connected to 4 outputs, 28 nodes, 96 connections,
+    // so no bias node and no hidden layer; its single "mutation rate 0.01" is read as the rate of
+    // every structural mutation. With 96 genes the distance is normalised by N = 96 and delta_t = 3
+    // would leave one species, so the threshold adapts towards 10 species (ours).
+    NeatConfig c;
+    c.bias_input = false;
+    c.add_node_prob = 0.01;
+    c.add_connection_prob = 0.01;
+    c.toggle_enable_prob = 0.01;
+    c.target_species = 10;
+    return c;
+  }
+  throw ConfigError("neat.preset: \"" + name + "\" is not a known preset (known: xor, seed004)");
+}
+
+namespace {
+
+const ConfigFields<NeatConfig>& neat_fields() {
+  auto positive = [](double x) { return x > 0.0; };
+  auto non_negative = [](double x) { return x >= 0.0; };
+  auto unit = [](double x) { return x >= 0.0 && x <= 1.0; };
+  static const ConfigFields<NeatConfig> fields =
+      ConfigFields<NeatConfig>("neat")
+          .integer("population_size", &NeatConfig::population_size, 2)
+          .boolean("bias_input", &NeatConfig::bias_input)
+          .boolean("recurrent", &NeatConfig::recurrent)
+          .number("initial_weight_range", &NeatConfig::initial_weight_range, non_negative, "is not >= 0")
+          .number("sigmoid_slope", &NeatConfig::sigmoid_slope, positive, "is not > 0")
+          .number("c1_excess", &NeatConfig::c1_excess, non_negative, "is not >= 0")
+          .number("c2_disjoint", &NeatConfig::c2_disjoint, non_negative, "is not >= 0")
+          .number("c3_weight", &NeatConfig::c3_weight, non_negative, "is not >= 0")
+          .integer("normalize_min_genes", &NeatConfig::normalize_min_genes, 0)
+          .number("compat_threshold", &NeatConfig::compat_threshold, positive, "is not > 0")
+          .integer("target_species", &NeatConfig::target_species, 0)
+          .number("threshold_step", &NeatConfig::threshold_step, non_negative, "is not >= 0")
+          .number("threshold_min", &NeatConfig::threshold_min, positive, "is not > 0")
+          .integer("stagnation_generations", &NeatConfig::stagnation_generations, 1)
+          .integer("elitism_min_size", &NeatConfig::elitism_min_size, 1)
+          .number("survival_fraction", &NeatConfig::survival_fraction,
+                  [](double x) { return x > 0.0 && x <= 1.0; }, "is not in (0, 1]")
+          .number("mutate_only_fraction", &NeatConfig::mutate_only_fraction, unit, "is not in [0, 1]")
+          .number("interspecies_mating", &NeatConfig::interspecies_mating, unit, "is not in [0, 1]")
+          .number("disabled_inherit", &NeatConfig::disabled_inherit, unit, "is not in [0, 1]")
+          .number("weight_mutation_prob", &NeatConfig::weight_mutation_prob, unit, "is not in [0, 1]")
+          .number("weight_gene_rate", &NeatConfig::weight_gene_rate, unit, "is not in [0, 1]")
+          .number("weight_perturb_prob", &NeatConfig::weight_perturb_prob, unit, "is not in [0, 1]")
+          .number("weight_perturb_power", &NeatConfig::weight_perturb_power, non_negative, "is not >= 0")
+          .number("weight_replace_range", &NeatConfig::weight_replace_range, non_negative, "is not >= 0")
+          .number("weight_max", &NeatConfig::weight_max, positive, "is not > 0")
+          .number("add_node_prob", &NeatConfig::add_node_prob, unit, "is not in [0, 1]")
+          .number("add_connection_prob", &NeatConfig::add_connection_prob, unit, "is not in [0, 1]")
+          .number("toggle_enable_prob", &NeatConfig::toggle_enable_prob, unit, "is not in [0, 1]")
+          .integer("add_connection_attempts", &NeatConfig::add_connection_attempts, 1)
+          .integer("max_episode_steps", &NeatConfig::max_episode_steps, 1)
+          .integer("checkpoint_every_generations", &NeatConfig::checkpoint_every_generations, 1);
+  return fields;
+}
+
+}  // namespace
+
+NeatConfig neat_config_from_json(const nlohmann::json& j, NeatConfig base) { return neat_fields().apply(j, base); }
+
+nlohmann::json to_json(const NeatConfig& c) {
+  return {{"population_size", c.population_size},
+          {"bias_input", c.bias_input},
+          {"recurrent", c.recurrent},
+          {"initial_weight_range", c.initial_weight_range},
+          {"sigmoid_slope", c.sigmoid_slope},
+          {"c1_excess", c.c1_excess},
+          {"c2_disjoint", c.c2_disjoint},
+          {"c3_weight", c.c3_weight},
+          {"normalize_min_genes", c.normalize_min_genes},
+          {"compat_threshold", c.compat_threshold},
+          {"target_species", c.target_species},
+          {"threshold_step", c.threshold_step},
+          {"threshold_min", c.threshold_min},
+          {"stagnation_generations", c.stagnation_generations},
+          {"elitism_min_size", c.elitism_min_size},
+          {"survival_fraction", c.survival_fraction},
+          {"mutate_only_fraction", c.mutate_only_fraction},
+          {"interspecies_mating", c.interspecies_mating},
+          {"disabled_inherit", c.disabled_inherit},
+          {"weight_mutation_prob", c.weight_mutation_prob},
+          {"weight_gene_rate", c.weight_gene_rate},
+          {"weight_perturb_prob", c.weight_perturb_prob},
+          {"weight_perturb_power", c.weight_perturb_power},
+          {"weight_replace_range", c.weight_replace_range},
+          {"weight_max", c.weight_max},
+          {"add_node_prob", c.add_node_prob},
+          {"add_connection_prob", c.add_connection_prob},
+          {"toggle_enable_prob", c.toggle_enable_prob},
+          {"add_connection_attempts", c.add_connection_attempts},
+          {"max_episode_steps", c.max_episode_steps},
+          {"checkpoint_every_generations", c.checkpoint_every_generations}};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Genomes and their operators
+// ---------------------------------------------------------------------------------------------
+
+int Genome::hidden_count() const {
+  return static_cast<int>(std::count_if(nodes.begin(), nodes.end(),
+                                        [](const NeatNodeGene& n) { return n.type == NeatNodeType::kHidden; }));
+}
+
+int Genome::enabled_count() const {
+  return static_cast<int>(std::count_if(conns.begin(), conns.end(), [](const NeatConnGene& c) { return c.enabled; }));
+}
+
+nlohmann::json to_json(const Genome& g) {
+  nlohmann::json nodes = nlohmann::json::array();
+  for (const auto& n : g.nodes) nodes.push_back({n.id, static_cast<int>(n.type)});
+  nlohmann::json conns = nlohmann::json::array();
+  for (const auto& c : g.conns) conns.push_back({c.in, c.out, c.weight, c.enabled, c.innovation});
+  return {{"nodes", nodes}, {"conns", conns}, {"fitness", g.fitness}, {"species", g.species}};
+}
+
+Genome genome_from_json(const nlohmann::json& j) {
+  try {
+    Genome g;
+    for (const auto& n : j.at("nodes")) {
+      const int type = n.at(1).get<int>();
+      if (type < 0 || type > 3) throw ConfigError("neat genome: node type " + std::to_string(type) + " is not 0..3");
+      g.nodes.push_back({n.at(0).get<int>(), static_cast<NeatNodeType>(type)});
+    }
+    for (const auto& c : j.at("conns")) {
+      g.conns.push_back({c.at(0).get<int>(), c.at(1).get<int>(), c.at(2).get<double>(), c.at(3).get<bool>(),
+                         c.at(4).get<int>()});
+    }
+    g.fitness = j.at("fitness").get<double>();
+    g.species = j.at("species").get<int>();
+    return g;
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError(std::string("neat genome: malformed: ") + e.what());
+  }
+}
+
+double compatibility_distance(const Genome& a, const Genome& b, const NeatConfig& config) {
+  size_t i = 0;
+  size_t j = 0;
+  int disjoint = 0;
+  int matching = 0;
+  double weight_diff = 0.0;
+  while (i < a.conns.size() && j < b.conns.size()) {
+    const int ia = a.conns[i].innovation;
+    const int ib = b.conns[j].innovation;
+    if (ia == ib) {
+      weight_diff += std::abs(a.conns[i].weight - b.conns[j].weight);
+      ++matching;
+      ++i;
+      ++j;
+    } else if (ia < ib) {
+      ++disjoint;
+      ++i;
+    } else {
+      ++disjoint;
+      ++j;
+    }
+  }
+  // Whatever is left lies beyond the other genome's last innovation.
+  const int excess = static_cast<int>((a.conns.size() - i) + (b.conns.size() - j));
+  const size_t larger = std::max(a.conns.size(), b.conns.size());
+  const double n = larger < static_cast<size_t>(config.normalize_min_genes) ? 1.0 : static_cast<double>(larger);
+  const double w = matching > 0 ? weight_diff / matching : 0.0;
+  return config.c1_excess * excess / n + config.c2_disjoint * disjoint / n + config.c3_weight * w;
+}
+
+int InnovationTracker::connection(int in, int out) {
+  const auto key = std::make_pair(in, out);
+  const auto it = connections_.find(key);
+  if (it != connections_.end()) return it->second;
+  const int innovation = next_innovation_++;
+  connections_[key] = innovation;
+  return innovation;
+}
+
+InnovationTracker::Split InnovationTracker::split(int innovation) {
+  const auto it = splits_.find(innovation);
+  if (it != splits_.end()) return it->second;
+  const Split s{next_node_id_++, next_innovation_++, next_innovation_++};
+  splits_[innovation] = s;
+  return s;
+}
+
+void InnovationTracker::new_generation() {
+  connections_.clear();
+  splits_.clear();
+}
+
+namespace {
+
+void sort_genes(Genome& g) {
+  std::sort(g.nodes.begin(), g.nodes.end(), [](const auto& x, const auto& y) { return x.id < y.id; });
+  std::sort(g.conns.begin(), g.conns.end(), [](const auto& x, const auto& y) { return x.innovation < y.innovation; });
+}
+
+bool has_node(const Genome& g, int id) {
+  return std::any_of(g.nodes.begin(), g.nodes.end(), [id](const NeatNodeGene& n) { return n.id == id; });
+}
+
+// Would in->out close a cycle? It does if out already reaches in (disabled genes count: they may be
+// re-enabled later).
+bool creates_cycle(const Genome& g, int in, int out) {
+  if (in == out) return true;
+  std::vector<int> stack{out};
+  std::set<int> seen{out};
+  while (!stack.empty()) {
+    const int node = stack.back();
+    stack.pop_back();
+    for (const auto& c : g.conns) {
+      if (c.in != node) continue;
+      if (c.out == in) return true;
+      if (seen.insert(c.out).second) stack.push_back(c.out);
+    }
+  }
+  return false;
+}
+
+double uniform_range(Rng& rng, double r) { return (2.0 * uniform01(rng) - 1.0) * r; }
+
+}  // namespace
+
+Genome neat_crossover(const Genome& fitter, const Genome& other, const NeatConfig& config, Rng& rng) {
+  Genome child;
+  child.nodes = fitter.nodes;  // matching genes join the same nodes; the rest comes from `fitter`
+  size_t j = 0;
+  for (const auto& gene : fitter.conns) {
+    while (j < other.conns.size() && other.conns[j].innovation < gene.innovation) ++j;
+    if (j < other.conns.size() && other.conns[j].innovation == gene.innovation) {
+      const NeatConnGene& mate = other.conns[j];
+      NeatConnGene inherited = uniform01(rng) < 0.5 ? gene : mate;
+      if (!gene.enabled || !mate.enabled) inherited.enabled = !(uniform01(rng) < config.disabled_inherit);
+      child.conns.push_back(inherited);
+    } else {
+      child.conns.push_back(gene);  // disjoint or excess: the fitter parent's
+    }
+  }
+  return child;
+}
+
+bool neat_add_node(Genome& genome, InnovationTracker& tracker, Rng& rng) {
+  // As in Stanley's own code, a link from the bias is never split: the new node would only ever see
+  // a constant.
+  std::set<int> bias;
+  for (const auto& n : genome.nodes) {
+    if (n.type == NeatNodeType::kBias) bias.insert(n.id);
+  }
+  std::vector<size_t> enabled;
+  for (size_t i = 0; i < genome.conns.size(); ++i) {
+    if (genome.conns[i].enabled && bias.count(genome.conns[i].in) == 0) enabled.push_back(i);
+  }
+  if (enabled.empty()) return false;
+  NeatConnGene& old = genome.conns[enabled[static_cast<size_t>(uniform_index(rng, static_cast<int64_t>(enabled.size())))]];
+  old.enabled = false;
+  const int in = old.in;
+  const int out = old.out;
+  const double weight = old.weight;
+  InnovationTracker::Split s = tracker.split(old.innovation);
+  if (has_node(genome, s.node_id)) {
+    // This genome split the same connection earlier in the generation (it was re-enabled since):
+    // a second, distinct node.
+    s.node_id = tracker.fresh_node();
+    s.in_innovation = tracker.connection(in, s.node_id);
+    s.out_innovation = tracker.connection(s.node_id, out);
+  }
+  genome.nodes.push_back({s.node_id, NeatNodeType::kHidden});
+  genome.conns.push_back({in, s.node_id, 1.0, true, s.in_innovation});
+  genome.conns.push_back({s.node_id, out, weight, true, s.out_innovation});
+  sort_genes(genome);
+  return true;
+}
+
+bool neat_add_connection(Genome& genome, const NeatConfig& config, InnovationTracker& tracker, Rng& rng) {
+  const auto count = static_cast<int64_t>(genome.nodes.size());
+  for (int attempt = 0; attempt < config.add_connection_attempts; ++attempt) {
+    const NeatNodeGene& from = genome.nodes[static_cast<size_t>(uniform_index(rng, count))];
+    const NeatNodeGene& to = genome.nodes[static_cast<size_t>(uniform_index(rng, count))];
+    if (to.type == NeatNodeType::kInput || to.type == NeatNodeType::kBias) continue;
+    const bool exists = std::any_of(genome.conns.begin(), genome.conns.end(),
+                                    [&](const NeatConnGene& c) { return c.in == from.id && c.out == to.id; });
+    if (exists) continue;
+    if (!config.recurrent && creates_cycle(genome, from.id, to.id)) continue;
+    const int in = from.id;
+    const int out = to.id;
+    genome.conns.push_back({in, out, uniform_range(rng, config.initial_weight_range), true, tracker.connection(in, out)});
+    sort_genes(genome);
+    return true;
+  }
+  return false;
+}
+
+void neat_mutate_weights(Genome& genome, const NeatConfig& config, Rng& rng) {
+  for (auto& c : genome.conns) {
+    if (uniform01(rng) >= config.weight_gene_rate) continue;
+    if (uniform01(rng) < config.weight_perturb_prob) {
+      c.weight += standard_normal(rng) * config.weight_perturb_power;
+    } else {
+      c.weight = uniform_range(rng, config.weight_replace_range);
+    }
+    c.weight = std::clamp(c.weight, -config.weight_max, config.weight_max);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The network
+// ---------------------------------------------------------------------------------------------
+
+NeatNetwork::NeatNetwork(const Genome& genome, int inputs, int outputs, bool bias, bool recurrent, double slope)
+    : inputs_(inputs), outputs_(outputs), bias_(bias), recurrent_(recurrent), slope_(slope) {
+  std::map<int, int> index;  // node id -> compact index; inputs and bias first, by id
+  for (const auto& n : genome.nodes) index.emplace(n.id, static_cast<int>(index.size()));
+  const int leading = inputs + (bias ? 1 : 0);
+  for (int id = 0; id < leading; ++id) {
+    const auto it = index.find(id);
+    if (it == index.end() || it->second != id) throw ConfigError("neat network: inputs must be nodes 0.." + std::to_string(leading - 1));
+  }
+  const int n = static_cast<int>(index.size());
+  in_.assign(static_cast<size_t>(n), {});
+  for (const auto& c : genome.conns) {
+    if (!c.enabled) continue;
+    const auto from = index.find(c.in);
+    const auto to = index.find(c.out);
+    if (from == index.end() || to == index.end()) throw ConfigError("neat network: connection to a missing node");
+    if (to->second < leading) throw ConfigError("neat network: connection into an input");
+    in_[static_cast<size_t>(to->second)].push_back({to->second, from->second, c.weight});
+  }
+  for (const auto& node : genome.nodes) {
+    if (node.type == NeatNodeType::kOutput) output_index_.push_back(index.at(node.id));
+  }
+  if (static_cast<int>(output_index_.size()) != outputs) throw ConfigError("neat network: genome has the wrong number of outputs");
+  if (!recurrent) {
+    // Kahn's algorithm over the non-input nodes.
+    std::vector<int> pending(static_cast<size_t>(n), 0);
+    std::vector<std::vector<int>> fanout(static_cast<size_t>(n));
+    for (int k = leading; k < n; ++k) {
+      for (const auto& e : in_[static_cast<size_t>(k)]) {
+        if (e.from >= leading) {
+          ++pending[static_cast<size_t>(k)];
+          fanout[static_cast<size_t>(e.from)].push_back(k);
+        }
+      }
+    }
+    std::vector<int> ready;
+    for (int k = n - 1; k >= leading; --k) {
+      if (pending[static_cast<size_t>(k)] == 0) ready.push_back(k);
+    }
+    while (!ready.empty()) {
+      const int k = ready.back();
+      ready.pop_back();
+      order_.push_back(k);
+      for (const int next : fanout[static_cast<size_t>(k)]) {
+        if (--pending[static_cast<size_t>(next)] == 0) ready.push_back(next);
+      }
+    }
+    if (static_cast<int>(order_.size()) != n - leading) throw ConfigError("neat network: a feed-forward genome has a cycle");
+  }
+  values_.assign(static_cast<size_t>(n), 0.0);
+  next_ = values_;
+}
+
+void NeatNetwork::reset() {
+  std::fill(values_.begin(), values_.end(), 0.0);
+  std::fill(next_.begin(), next_.end(), 0.0);
+}
+
+std::vector<double> NeatNetwork::activate(const std::vector<double>& inputs) {
+  if (static_cast<int>(inputs.size()) != inputs_) {
+    throw ConfigError("neat network: " + std::to_string(inputs.size()) + " inputs, expected " + std::to_string(inputs_));
+  }
+  const int leading = inputs_ + (bias_ ? 1 : 0);
+  for (int i = 0; i < inputs_; ++i) values_[static_cast<size_t>(i)] = inputs[static_cast<size_t>(i)];
+  if (bias_) values_[static_cast<size_t>(inputs_)] = 1.0;
+  auto sigmoid = [this](double x) { return 1.0 / (1.0 + std::exp(-slope_ * x)); };
+  if (recurrent_) {
+    for (size_t k = 0; k < values_.size(); ++k) {
+      if (static_cast<int>(k) < leading) {
+        next_[k] = values_[k];
+        continue;
+      }
+      double sum = 0.0;
+      for (const auto& e : in_[k]) sum += e.weight * values_[static_cast<size_t>(e.from)];
+      next_[k] = sigmoid(sum);
+    }
+    std::swap(values_, next_);
+  } else {
+    for (const int k : order_) {
+      double sum = 0.0;
+      for (const auto& e : in_[static_cast<size_t>(k)]) sum += e.weight * values_[static_cast<size_t>(e.from)];
+      values_[static_cast<size_t>(k)] = sigmoid(sum);
+    }
+  }
+  std::vector<double> out;
+  out.reserve(output_index_.size());
+  for (const int k : output_index_) out.push_back(values_[static_cast<size_t>(k)]);
+  return out;
+}
+
+NeatNetwork NeatNetwork::from_policy(const nlohmann::json& p) {
+  try {
+    if (p.at("learner").get<std::string>() != "neat") throw ConfigError("neat policy: not a NEAT policy");
+    return NeatNetwork(genome_from_json(p.at("genome")), p.at("inputs").get<int>(), p.at("outputs").get<int>(),
+                       p.at("bias").get<bool>(), p.at("recurrent").get<bool>(), p.at("slope").get<double>());
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError(std::string("neat policy: malformed: ") + e.what());
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The population: evaluate, speciate, reproduce
+// ---------------------------------------------------------------------------------------------
+
+Neat::Neat(const NeatConfig& config, int inputs, int outputs, uint64_t seed)
+    : config_(config), inputs_(inputs), outputs_(outputs), rng_(make_rng(seed, 4)), threshold_(config.compat_threshold) {
+  if (inputs <= 0 || outputs <= 0) {
+    throw ConfigError("neat: inputs " + std::to_string(inputs) + " and outputs " + std::to_string(outputs) + " must be > 0");
+  }
+  // Every genome starts as the same minimal topology, so the initial genes share innovation numbers.
+  const int leading = inputs + (config_.bias_input ? 1 : 0);
+  Genome base;
+  for (int id = 0; id < inputs; ++id) base.nodes.push_back({id, NeatNodeType::kInput});
+  if (config_.bias_input) base.nodes.push_back({inputs, NeatNodeType::kBias});
+  for (int o = 0; o < outputs; ++o) base.nodes.push_back({leading + o, NeatNodeType::kOutput});
+  int innovation = 0;
+  for (int i = 0; i < leading; ++i) {
+    for (int o = 0; o < outputs; ++o) base.conns.push_back({i, leading + o, 0.0, true, innovation++});
+  }
+  tracker_ = InnovationTracker(leading + outputs, innovation);
+  population_.assign(static_cast<size_t>(config_.population_size), base);
+  for (auto& g : population_) {
+    for (auto& c : g.conns) c.weight = uniform_range(rng_, config_.initial_weight_range);
+  }
+}
+
+NeatNetwork Neat::network(const Genome& genome) const {
+  return NeatNetwork(genome, inputs_, outputs_, config_.bias_input, config_.recurrent, config_.sigmoid_slope);
+}
+
+GenerationStats Neat::epoch(const Fitness& fitness, int threads) {
+  const std::vector<double> scores = parallel_map(population_.size(), threads, [&](size_t i) {
+    NeatNetwork net = network(population_[i]);
+    return fitness(net, i);
+  });
+  ++generation_;
+  evaluations_ += static_cast<int64_t>(population_.size());
+  GenerationStats stats;
+  stats.generation = generation_;
+  stats.threshold = threshold_;
+  double sum = 0.0;
+  for (size_t i = 0; i < population_.size(); ++i) {
+    population_[i].fitness = scores[i];
+    sum += scores[i];
+    if (scores[i] > scores[stats.best_index]) stats.best_index = i;
+  }
+  const Genome& champion = population_[stats.best_index];
+  stats.best_fitness = champion.fitness;
+  stats.mean_fitness = sum / static_cast<double>(population_.size());
+  stats.best_hidden = champion.hidden_count();
+  stats.best_connections = champion.enabled_count();
+  if (!have_best_ || champion.fitness > best_.fitness) {
+    best_ = champion;
+    have_best_ = true;
+  }
+  speciate();
+  stats.species = static_cast<int>(species_.size());
+  stats.evaluations = evaluations_;
+  reproduce();
+  return stats;
+}
+
+void Neat::speciate() {
+  for (auto& s : species_) s.members.clear();
+  for (size_t i = 0; i < population_.size(); ++i) {
+    Genome& g = population_[i];
+    bool placed = false;
+    for (auto& s : species_) {
+      if (compatibility_distance(g, s.representative, config_) < threshold_) {
+        s.members.push_back(i);
+        g.species = s.id;
+        placed = true;
+        break;
+      }
+    }
+    if (!placed) {
+      g.species = next_species_id_;
+      species_.push_back(Species{next_species_id_++, g, -std::numeric_limits<double>::infinity(), generation_, {i}});
+    }
+  }
+  species_.erase(std::remove_if(species_.begin(), species_.end(), [](const Species& s) { return s.members.empty(); }),
+                 species_.end());
+  if (config_.target_species > 0) {
+    const int count = static_cast<int>(species_.size());
+    if (count > config_.target_species) threshold_ += config_.threshold_step;
+    if (count < config_.target_species) threshold_ = std::max(config_.threshold_min, threshold_ - config_.threshold_step);
+  }
+}
+
+void Neat::reproduce() {
+  tracker_.new_generation();
+  // Stagnation: a species whose best has not risen for stagnation_generations goes, except the one
+  // holding the generation's best genome.
+  size_t best_index = 0;
+  for (size_t i = 0; i < population_.size(); ++i) {
+    if (population_[i].fitness > population_[best_index].fitness) best_index = i;
+  }
+  const int best_species = population_[best_index].species;
+  for (auto& s : species_) {
+    double top = -std::numeric_limits<double>::infinity();
+    for (const size_t m : s.members) top = std::max(top, population_[m].fitness);
+    if (top > s.best_fitness) {
+      s.best_fitness = top;
+      s.last_improved = generation_;
+    }
+  }
+  species_.erase(std::remove_if(species_.begin(), species_.end(),
+                                [&](const Species& s) {
+                                  return s.id != best_species &&
+                                         generation_ - s.last_improved >= config_.stagnation_generations;
+                                }),
+                 species_.end());
+
+  // Explicit fitness sharing: a species' share of offspring is the sum of its members' fitness
+  // divided by its size. Fitness is shifted to be >= 0 first (episode returns can be negative).
+  double low = 0.0;
+  for (const auto& g : population_) low = std::min(low, g.fitness);
+  std::vector<double> share(species_.size(), 0.0);
+  double total = 0.0;
+  for (size_t s = 0; s < species_.size(); ++s) {
+    for (const size_t m : species_[s].members) share[s] += population_[m].fitness - low;
+    share[s] /= static_cast<double>(species_[s].members.size());
+    total += share[s];
+  }
+  const int pop = config_.population_size;
+  std::vector<int> counts(species_.size(), 0);
+  std::vector<std::pair<double, size_t>> remainders;
+  int assigned = 0;
+  for (size_t s = 0; s < species_.size(); ++s) {
+    const double exact = total > 0.0 ? share[s] / total * pop : static_cast<double>(pop) / static_cast<double>(species_.size());
+    counts[s] = static_cast<int>(std::floor(exact));
+    assigned += counts[s];
+    remainders.emplace_back(exact - counts[s], s);
+  }
+  std::stable_sort(remainders.begin(), remainders.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (size_t k = 0; assigned < pop && !remainders.empty(); k = (k + 1) % remainders.size(), ++assigned) {
+    ++counts[remainders[k].second];
+  }
+
+  std::vector<Genome> next;
+  next.reserve(static_cast<size_t>(pop));
+  for (size_t s = 0; s < species_.size(); ++s) {
+    Species& sp = species_[s];
+    std::vector<size_t> ranked = sp.members;
+    std::stable_sort(ranked.begin(), ranked.end(),
+                     [&](size_t a, size_t b) { return population_[a].fitness > population_[b].fitness; });
+    // The paper's representative for the next generation: a random member of this one.
+    sp.representative = population_[sp.members[static_cast<size_t>(uniform_index(rng_, static_cast<int64_t>(sp.members.size())))]];
+    int left = counts[s];
+    if (left > 0 && static_cast<int>(ranked.size()) >= config_.elitism_min_size) {
+      next.push_back(population_[ranked.front()]);
+      --left;
+    }
+    const auto parents = static_cast<int64_t>(
+        std::max<size_t>(1, static_cast<size_t>(std::ceil(config_.survival_fraction * static_cast<double>(ranked.size())))));
+    for (; left > 0; --left) {
+      const Genome& mom = population_[ranked[static_cast<size_t>(uniform_index(rng_, parents))]];
+      Genome child;
+      if (uniform01(rng_) < config_.mutate_only_fraction) {
+        child = mom;
+      } else {
+        const Genome* dad = nullptr;
+        if (uniform01(rng_) < config_.interspecies_mating) {
+          dad = &population_[static_cast<size_t>(uniform_index(rng_, static_cast<int64_t>(population_.size())))];
+        } else {
+          dad = &population_[ranked[static_cast<size_t>(uniform_index(rng_, parents))]];
+        }
+        // Equal fitness: the smaller genome counts as fitter, so ties do not bloat.
+        const bool mom_fitter = mom.fitness > dad->fitness ||
+                                (mom.fitness == dad->fitness && mom.conns.size() <= dad->conns.size());
+        child = mom_fitter ? neat_crossover(mom, *dad, config_, rng_) : neat_crossover(*dad, mom, config_, rng_);
+      }
+      mutate(child);
+      next.push_back(std::move(child));
+    }
+  }
+  for (auto& g : next) {
+    g.fitness = 0.0;
+    g.species = -1;
+  }
+  std::vector<Species> kept;  // a species given no offspring has died out
+  for (size_t s = 0; s < species_.size(); ++s) {
+    if (counts[s] == 0) continue;
+    species_[s].members.clear();
+    kept.push_back(std::move(species_[s]));
+  }
+  species_ = std::move(kept);
+  population_ = std::move(next);
+}
+
+void Neat::mutate(Genome& child) {
+  // As in the paper's code, a structural mutation replaces the weight mutation for that child, so
+  // the new gene is tried with the weights it came with. Add-node and add-connection are drawn
+  // independently: XOR needs a new node to gain its second input soon (median 36 -> 26 generations).
+  bool structural = false;
+  if (uniform01(rng_) < config_.add_node_prob) structural = neat_add_node(child, tracker_, rng_);
+  if (uniform01(rng_) < config_.add_connection_prob) {
+    structural = neat_add_connection(child, config_, tracker_, rng_) || structural;
+  }
+  if (!structural && uniform01(rng_) < config_.weight_mutation_prob) neat_mutate_weights(child, config_, rng_);
+  if (!child.conns.empty() && uniform01(rng_) < config_.toggle_enable_prob) {
+    NeatConnGene& c = child.conns[static_cast<size_t>(uniform_index(rng_, static_cast<int64_t>(child.conns.size())))];
+    // Disabling a gene of a feed-forward net is always safe; re-enabling cannot close a cycle
+    // either, since add-connection already checked disabled genes.
+    c.enabled = !c.enabled;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checkpoints and the policy
+// ---------------------------------------------------------------------------------------------
+
+nlohmann::json Neat::checkpoint() const {
+  nlohmann::json population = nlohmann::json::array();
+  for (const auto& g : population_) population.push_back(to_json(g));
+  nlohmann::json species = nlohmann::json::array();
+  for (const auto& s : species_) {
+    species.push_back({{"id", s.id},
+                       {"representative", to_json(s.representative)},
+                       {"best_fitness", s.best_fitness},
+                       {"last_improved", s.last_improved}});
+  }
+  return {{"learner", "neat"},
+          {"config", to_json(config_)},
+          {"inputs", inputs_},
+          {"outputs", outputs_},
+          {"rng", rng_state(rng_)},
+          {"next_node_id", tracker_.next_node_id()},
+          {"next_innovation", tracker_.next_innovation()},
+          {"population", population},
+          {"species", species},
+          {"best", have_best_ ? to_json(best_) : nlohmann::json()},
+          {"generation", generation_},
+          {"next_species_id", next_species_id_},
+          {"threshold", threshold_},
+          {"evaluations", evaluations_}};
+}
+
+void Neat::restore(const nlohmann::json& state) {
+  try {
+    if (state.at("inputs").get<int>() != inputs_ || state.at("outputs").get<int>() != outputs_) {
+      throw ConfigError("neat checkpoint: made for " + state.at("inputs").dump() + " inputs / " +
+                        state.at("outputs").dump() + " outputs, this run has " + std::to_string(inputs_) + " / " +
+                        std::to_string(outputs_));
+    }
+    // The checkpoint's config wins: resuming must continue the exact same run.
+    config_ = neat_config_from_json(state.at("config"), NeatConfig{});
+    rng_restore(rng_, state.at("rng").get<std::string>());
+    tracker_ = InnovationTracker(state.at("next_node_id").get<int>(), state.at("next_innovation").get<int>());
+    population_.clear();
+    for (const auto& g : state.at("population")) population_.push_back(genome_from_json(g));
+    species_.clear();
+    for (const auto& s : state.at("species")) {
+      // -inf does not survive JSON (it becomes null): a species that never scored.
+      const auto& bf = s.at("best_fitness");
+      species_.push_back(Species{s.at("id").get<int>(), genome_from_json(s.at("representative")),
+                                 bf.is_null() ? -std::numeric_limits<double>::infinity() : bf.get<double>(),
+                                 s.at("last_improved").get<int>(), {}});
+    }
+    have_best_ = !state.at("best").is_null();
+    if (have_best_) best_ = genome_from_json(state.at("best"));
+    generation_ = state.at("generation").get<int>();
+    next_species_id_ = state.at("next_species_id").get<int>();
+    threshold_ = state.at("threshold").get<double>();
+    evaluations_ = state.at("evaluations").get<int64_t>();
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError(std::string("neat checkpoint: malformed: ") + e.what());
+  }
+}
+
+nlohmann::json Neat::policy() const {
+  return {{"learner", "neat"},
+          {"inputs", inputs_},
+          {"outputs", outputs_},
+          {"bias", config_.bias_input},
+          {"recurrent", config_.recurrent},
+          {"slope", config_.sigmoid_slope},
+          {"genome", to_json(have_best_ ? best_ : population_.front())}};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Training on an Env
+// ---------------------------------------------------------------------------------------------
+
+void train_neat(const EnvFactory& make_env, const NeatConfig& config, uint64_t seed, TrainContext& ctx, int threads,
+                const nlohmann::json* resume_from) {
+  const EnvSpec spec = make_env(mix_seed(seed, 5))->spec();
+  const bool continuous = spec.action_dim > 0;
+  const int outputs = continuous ? spec.action_dim : spec.action_count;
+  Neat neat(config, spec.obs_dim, outputs, seed);
+  int64_t total_steps = 0;
+  int64_t episodes = 0;
+  auto state = [&] {
+    return nlohmann::json{{"learner", "neat"},
+                          {"neat", neat.checkpoint()},
+                          {"loop", {{"total_steps", total_steps}, {"episodes", episodes}}}};
+  };
+  if (resume_from != nullptr) {
+    try {
+      neat.restore(resume_from->at("neat"));
+      total_steps = resume_from->at("loop").at("total_steps").get<int64_t>();
+      episodes = resume_from->at("loop").at("episodes").get<int64_t>();
+    } catch (const nlohmann::json::exception& e) {
+      throw ConfigError(std::string("checkpoint: malformed training state: ") + e.what());
+    }
+  }
+
+  while (!ctx.should_stop(total_steps, episodes, neat.generation())) {
+    // Every genome of a generation meets the same terrain, each on its own Env built from that seed,
+    // so the scores do not depend on which thread ran which genome.
+    const uint64_t env_seed = mix_seed(seed, 1000 + static_cast<uint64_t>(neat.generation()));
+    const size_t pop = neat.population().size();
+    std::vector<int64_t> steps(pop, 0);
+    std::vector<int64_t> falls(pop, 0);
+    const int max_steps = neat.config().max_episode_steps;
+    const GenerationStats g = neat.epoch(
+        [&](NeatNetwork& net, size_t i) {
+          std::unique_ptr<Env> env = make_env(env_seed);
+          std::vector<float> obs = env->reset();
+          std::vector<double> in(obs.size());
+          std::vector<float> action(static_cast<size_t>(continuous ? outputs : 0));
+          double episode_return = 0.0;
+          for (int t = 0; t < max_steps; ++t) {
+            for (size_t k = 0; k < obs.size(); ++k) in[k] = obs[k];
+            const std::vector<double> out = net.activate(in);
+            StepResult r;
+            if (continuous) {
+              for (size_t k = 0; k < action.size(); ++k) action[k] = static_cast<float>(2.0 * out[k] - 1.0);
+              r = env->step(action);
+            } else {
+              r = env->step(static_cast<int>(std::max_element(out.begin(), out.end()) - out.begin()));
+            }
+            ++steps[i];
+            if (r.fell) ++falls[i];
+            episode_return += r.reward;
+            obs = std::move(r.obs);
+            if (r.terminated || r.truncated) break;
+          }
+          return episode_return;
+        },
+        threads);
+    int64_t generation_steps = 0;
+    int64_t generation_falls = 0;
+    for (size_t i = 0; i < pop; ++i) {
+      generation_steps += steps[i];
+      generation_falls += falls[i];
+    }
+    total_steps += generation_steps;
+    episodes += static_cast<int64_t>(pop);
+    EpisodeStats es;
+    es.episode = g.generation - 1;
+    es.episode_return = g.best_fitness;
+    es.steps = generation_steps;
+    es.total_steps = total_steps;
+    es.falls = generation_falls;
+    es.extra = {{"generation", g.generation},     {"best", g.best_fitness},
+                {"mean", g.mean_fitness},         {"species", g.species},
+                {"best_hidden", g.best_hidden},   {"best_connections", g.best_connections},
+                {"threshold", g.threshold},       {"evaluations", g.evaluations}};
+    ctx.on_episode(es);
+    if (g.generation % neat.config().checkpoint_every_generations == 0) {
+      ctx.save_checkpoint(state());
+      ctx.save_policy(neat.policy());
+    }
+  }
+  ctx.save_checkpoint(state());
+  ctx.save_policy(neat.policy());
+}
+
+// ---------------------------------------------------------------------------------------------
+// XOR benchmark
+// ---------------------------------------------------------------------------------------------
+
+int neat_xor_run(const NeatConfig& config, uint64_t seed, int threads, int max_generations, int64_t* evaluations) {
+  static const double kCases[4][3] = {{0, 0, 0}, {0, 1, 1}, {1, 0, 1}, {1, 1, 0}};
+  Neat neat(config, 2, 1, seed);
+  for (int gen = 1; gen <= max_generations; ++gen) {
+    std::vector<char> solved(neat.population().size(), 0);
+    const GenerationStats g = neat.epoch(
+        [&](NeatNetwork& net, size_t i) {
+          double error = 0.0;
+          bool all = true;
+          for (const auto& c : kCases) {
+            const double out = net.activate({c[0], c[1]})[0];
+            error += std::abs(out - c[2]);
+            all = all && std::abs(out - c[2]) < 0.5;
+          }
+          solved[i] = all ? 1 : 0;
+          return (4.0 - error) * (4.0 - error);
+        },
+        threads);
+    if (evaluations != nullptr) *evaluations = g.evaluations;
+    if (std::any_of(solved.begin(), solved.end(), [](char s) { return s != 0; })) return g.generation;
+  }
+  return 0;
+}
+
+nlohmann::json bench_neat_xor(int seeds, int threads, int max_generations) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<int> generations;
+  std::vector<int64_t> evaluations;
+  int solved = 0;
+  int64_t total_evaluations = 0;
+  for (int s = 1; s <= seeds; ++s) {
+    int64_t evals = 0;
+    const int gen = neat_xor_run(neat_preset("xor"), static_cast<uint64_t>(s), threads, max_generations, &evals);
+    total_evaluations += evals;
+    if (gen > 0) ++solved;
+    // An unsolved seed counts as the budget, so the median never flatters a failure.
+    generations.push_back(gen > 0 ? gen : max_generations);
+    evaluations.push_back(evals);
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  auto median = [](auto v) {
+    std::sort(v.begin(), v.end());
+    if (v.empty()) return 0.0;
+    const size_t m = v.size() / 2;
+    return v.size() % 2 == 1 ? static_cast<double>(v[m]) : 0.5 * (static_cast<double>(v[m - 1]) + static_cast<double>(v[m]));
+  };
+  return {{"bench", "neat-xor"},
+          {"solved", solved},
+          {"seeds", seeds},
+          {"generations_median", median(generations)},
+          {"generations_worst", generations.empty() ? 0 : *std::max_element(generations.begin(), generations.end())},
+          {"evaluations_median", median(evaluations)},
+          {"evaluations_per_s", wall_s > 0.0 ? static_cast<double>(total_evaluations) / wall_s : 0.0},
+          {"wall_s", wall_s}};
+}
+
+}  // namespace gaitlab::host
