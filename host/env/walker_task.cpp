@@ -8,17 +8,14 @@
 #include <string>
 #include <thread>
 
+#include "common/splitmix64.hpp"
+
 namespace gaitlab::host {
 
 namespace {
 
 // Episode k of a task seeded s gets its own terrain seed; splitmix64 decorrelates neighbours.
-uint64_t mix(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+using gaitlab::splitmix64;
 
 }  // namespace
 
@@ -31,7 +28,7 @@ WalkerTask::WalkerTask(uint64_t seed, const WalkerTaskConfig& config)
 }
 
 std::vector<float> WalkerTask::reset() {
-  const auto obs = model_.reset(mix(seed_ ^ mix(episode_++)));
+  const auto obs = model_.reset(splitmix64(seed_ ^ splitmix64(episode_++)));
   steps_ = 0;
   running_ = true;
   return {obs.begin(), obs.end()};

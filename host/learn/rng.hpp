@@ -7,18 +7,16 @@
 #include <sstream>
 #include <string>
 
+#include "common/splitmix64.hpp"
 #include "host/config/config_error.hpp"
 
 namespace gaitlab::host {
 
 using Rng = std::mt19937_64;
 
-// SplitMix64 finaliser: nearby seeds (1, 2, 3...) and stream ids give unrelated generator states.
+// Nearby seeds (1, 2, 3...) and stream ids give unrelated generator states.
 inline uint64_t mix_seed(uint64_t seed, uint64_t stream = 0) {
-  uint64_t z = seed + 0x9E3779B97F4A7C15ull * (stream + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
+  return splitmix64(seed + kSplitMix64Gamma * stream);
 }
 
 inline Rng make_rng(uint64_t seed, uint64_t stream = 0) {

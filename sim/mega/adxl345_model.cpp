@@ -4,15 +4,11 @@
 #include <cmath>
 #include <numbers>
 
+#include "common/splitmix64.hpp"
+
 namespace gaitlab::sim {
 namespace {
 
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 double unit_open(uint64_t bits) {
   // 53 random bits mapped into (0, 1): never 0, so log() below is finite.

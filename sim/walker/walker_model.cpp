@@ -6,6 +6,8 @@
 #include <cmath>
 #include <mutex>
 
+#include "common/splitmix64.hpp"
+
 namespace gaitlab::sim {
 namespace {
 
@@ -61,12 +63,11 @@ PolygonMass hull_polygon_mass() {
 
 double sign(double a) { return a > 0 ? 1.0 : (a < 0 ? -1.0 : 0.0); }
 
-// splitmix64: portable, so the same seed gives the same terrain on every standard library.
+// splitmix64 as a sequence: portable, so the same seed gives the same terrain on every standard library.
 uint64_t next_u64(uint64_t& s) {
-  uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
+  const uint64_t value = splitmix64(s);
+  s += kSplitMix64Gamma;
+  return value;
 }
 double uniform(uint64_t& s, double lo, double hi) {
   return lo + (hi - lo) * static_cast<double>(next_u64(s) >> 11) * 0x1.0p-53;
