@@ -158,14 +158,8 @@ ArsIterationStats Ars::iterate(const EnvFactory& factory, int threads) {
   }
 
   // Statistics frozen for this iteration's rollouts (V1: identity).
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(obs_dim_);
-  Eigen::VectorXd std_dev = Eigen::VectorXd::Ones(obs_dim_);
-  if (uses_normalizer()) {
-    for (int i = 0; i < obs_dim_; ++i) {
-      mean(i) = normalizer_.mean()[static_cast<size_t>(i)];
-      std_dev(i) = normalizer_.std_dev(i);
-    }
-  }
+  Eigen::VectorXd mean, std_dev;
+  frozen_statistics(mean, std_dev);
 
   const bool record = uses_normalizer();
   // Rollout 2i is M + nu*delta_i, 2i+1 is M - nu*delta_i.
@@ -224,14 +218,8 @@ ArsIterationStats Ars::iterate(const EnvFactory& factory, int threads) {
 
   // Evaluation of the updated policy, on envs seeded from streams past the directions'.
   if (config_.eval_episodes > 0) {
-    Eigen::VectorXd eval_mean = Eigen::VectorXd::Zero(obs_dim_);
-    Eigen::VectorXd eval_std = Eigen::VectorXd::Ones(obs_dim_);
-    if (uses_normalizer()) {
-      for (int i = 0; i < obs_dim_; ++i) {
-        eval_mean(i) = normalizer_.mean()[static_cast<size_t>(i)];
-        eval_std(i) = normalizer_.std_dev(i);
-      }
-    }
+    Eigen::VectorXd eval_mean, eval_std;
+    frozen_statistics(eval_mean, eval_std);
     const std::vector<Rollout> evals = parallel_map(static_cast<size_t>(config_.eval_episodes), threads, [&](size_t e) {
       Rng stream = make_rng(iteration_seed, static_cast<uint64_t>(n) + e);
       std::unique_ptr<Env> env = factory(stream());
@@ -249,15 +237,19 @@ ArsIterationStats Ars::iterate(const EnvFactory& factory, int threads) {
   return stats;
 }
 
-std::vector<float> Ars::act(const std::vector<float>& obs) const {
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(obs_dim_);
-  Eigen::VectorXd std_dev = Eigen::VectorXd::Ones(obs_dim_);
-  if (uses_normalizer()) {
-    for (int i = 0; i < obs_dim_; ++i) {
-      mean(i) = normalizer_.mean()[static_cast<size_t>(i)];
-      std_dev(i) = normalizer_.std_dev(i);
-    }
+void Ars::frozen_statistics(Eigen::VectorXd& mean, Eigen::VectorXd& std_dev) const {
+  mean = Eigen::VectorXd::Zero(obs_dim_);
+  std_dev = Eigen::VectorXd::Ones(obs_dim_);
+  if (!uses_normalizer()) return;
+  for (int i = 0; i < obs_dim_; ++i) {
+    mean(i) = normalizer_.mean()[static_cast<size_t>(i)];
+    std_dev(i) = normalizer_.std_dev(i);
   }
+}
+
+std::vector<float> Ars::act(const std::vector<float>& obs) const {
+  Eigen::VectorXd mean, std_dev;
+  frozen_statistics(mean, std_dev);
   return linear_action(m_, mean, std_dev, obs);
 }
 

@@ -62,6 +62,8 @@ class Ars {
   const ArsConfig& config() const { return config_; }
   bool uses_normalizer() const;
   int top_count() const;
+  // The state statistics a rollout normalises with, as they stand now (V1: zero mean, unit std).
+  void frozen_statistics(Eigen::VectorXd& mean, Eigen::VectorXd& std_dev) const;
 
   nlohmann::json checkpoint() const;
   void restore(const nlohmann::json& state);  // same config and dims as the run that saved it
