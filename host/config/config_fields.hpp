@@ -34,6 +34,16 @@ inline int config_integer(const std::string& section, const std::string& key, co
   return static_cast<int>(x);
 }
 
+// Ranges for ConfigFields::number, named once so every section means the same by them.
+namespace config_range {
+inline bool any(double) { return true; }
+inline bool positive(double x) { return x > 0.0; }
+inline bool non_negative(double x) { return x >= 0.0; }
+inline bool unit_closed(double x) { return x >= 0.0 && x <= 1.0; }      // [0, 1]
+inline bool unit_open_right(double x) { return x >= 0.0 && x < 1.0; }   // [0, 1)
+inline bool unit_open_left(double x) { return x > 0.0 && x <= 1.0; }    // (0, 1]
+}  // namespace config_range
+
 // Setters capture the section by value, never `this`, so a table may be copied or moved freely.
 template <typename Config>
 class ConfigFields {
@@ -85,6 +95,20 @@ class ConfigFields {
         config_bad_value(section, key, v, "is not one of " + list);
       }
       c.*field = v.get<std::string>();
+    });
+  }
+
+  // A non-empty array of positive layer widths, e.g. [24, 18, 14].
+  ConfigFields& layer_widths(const std::string& key, std::vector<int> Config::*field) {
+    return custom(key, [section = section_, key, field](Config& c, const nlohmann::json& v) {
+      if (!v.is_array() || v.empty()) config_bad_value(section, key, v, "is not a non-empty array of layer widths");
+      std::vector<int> widths;
+      for (const auto& w : v) {
+        const int x = config_integer(section, key, w);
+        if (x <= 0) config_bad_value(section, key, v, "has a width that is not > 0");
+        widths.push_back(x);
+      }
+      c.*field = widths;
     });
   }
 

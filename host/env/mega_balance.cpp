@@ -14,7 +14,7 @@ constexpr int kMegaJoints = 6;
 
 const ConfigFields<MegaBalanceConfig>& task_fields() {
   using C = MegaBalanceConfig;
-  auto any = [](double) { return true; };
+  using namespace config_range;
   static const ConfigFields<C> fields =
       ConfigFields<C>("task")
           .integer("step_size", &C::step_size, 1, 2048)
@@ -23,7 +23,7 @@ const ConfigFields<MegaBalanceConfig>& task_fields() {
           .number("reward_fall", &C::reward_fall, any, "")
           .number("reward_in_range", &C::reward_in_range, any, "")
           .number("reward_still", &C::reward_still, any, "")
-          .number("still_accel_g", &C::still_accel_g, [](double x) { return x >= 0; }, "is negative")
+          .number("still_accel_g", &C::still_accel_g, non_negative, "is negative")
           .integer("up_axis", &C::up_axis, 0, 2)
           .integer("episode_steps", &C::episode_steps, 1)
           .boolean("terminate_on_fall", &C::terminate_on_fall)

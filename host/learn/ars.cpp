@@ -29,8 +29,7 @@ ArsConfig ars_preset(const std::string& name) {
 namespace {
 
 const ConfigFields<ArsConfig>& ars_fields() {
-  auto positive = [](double x) { return x > 0.0; };
-  auto finite = [](double) { return true; };
+  using namespace config_range;
   static const ConfigFields<ArsConfig> fields =
       ConfigFields<ArsConfig>("ars")
           .choice("version", &ArsConfig::version, {"V1", "V2", "V1-t", "V2-t"})
@@ -39,7 +38,7 @@ const ConfigFields<ArsConfig>& ars_fields() {
           .integer("directions", &ArsConfig::directions, 1)
           .integer("top_directions", &ArsConfig::top_directions, 1)
           .integer("max_episode_steps", &ArsConfig::max_episode_steps, 0)
-          .number("reward_shift", &ArsConfig::reward_shift, finite, "is not finite")
+          .number("reward_shift", &ArsConfig::reward_shift, any, "")
           .integer("eval_episodes", &ArsConfig::eval_episodes, 0)
           .integer("checkpoint_every_iterations", &ArsConfig::checkpoint_every_iterations, 1);
   return fields;

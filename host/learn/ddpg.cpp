@@ -34,32 +34,16 @@ DdpgConfig ddpg_preset(const std::string& name) {
 
 namespace {
 
-ConfigFields<DdpgConfig>::Setter widths_setter(const std::string& key, std::vector<int> DdpgConfig::*field) {
-  return [key, field](DdpgConfig& c, const nlohmann::json& v) {
-    if (!v.is_array() || v.empty()) config_bad_value("ddpg", key, v, "is not a non-empty array of layer widths");
-    std::vector<int> widths;
-    for (const auto& w : v) {
-      const int x = config_integer("ddpg", key, w);
-      if (x <= 0) config_bad_value("ddpg", key, v, "has a width that is not > 0");
-      widths.push_back(x);
-    }
-    c.*field = widths;
-  };
-}
-
 const ConfigFields<DdpgConfig>& ddpg_fields() {
-  auto positive = [](double x) { return x > 0.0; };
-  auto non_negative = [](double x) { return x >= 0.0; };
-  auto unit_closed = [](double x) { return x >= 0.0 && x <= 1.0; };
-  auto tau_range = [](double x) { return x > 0.0 && x <= 1.0; };
+  using namespace config_range;
   static const ConfigFields<DdpgConfig> fields =
       ConfigFields<DdpgConfig>("ddpg")
-          .custom("actor_hidden", widths_setter("actor_hidden", &DdpgConfig::actor_hidden))
-          .custom("critic_hidden", widths_setter("critic_hidden", &DdpgConfig::critic_hidden))
+          .layer_widths("actor_hidden", &DdpgConfig::actor_hidden)
+          .layer_widths("critic_hidden", &DdpgConfig::critic_hidden)
           .number("actor_learning_rate", &DdpgConfig::actor_learning_rate, positive, "is not > 0")
           .number("critic_learning_rate", &DdpgConfig::critic_learning_rate, positive, "is not > 0")
           .number("gamma", &DdpgConfig::gamma, unit_closed, "is not in [0, 1]")
-          .number("tau", &DdpgConfig::tau, tau_range, "is not in (0, 1]")
+          .number("tau", &DdpgConfig::tau, unit_open_left, "is not in (0, 1]")
           .integer("batch_size", &DdpgConfig::batch_size, 1)
           .integer("buffer_size", &DdpgConfig::buffer_size, 1)
           .integer("learning_starts", &DdpgConfig::learning_starts, 0)

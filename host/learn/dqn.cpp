@@ -49,26 +49,10 @@ DqnConfig dqn_preset(const std::string& name) {
 namespace {
 
 const ConfigFields<DqnConfig>& dqn_fields() {
-  auto positive = [](double x) { return x > 0.0; };
-  auto non_negative = [](double x) { return x >= 0.0; };
-  auto unit_closed = [](double x) { return x >= 0.0 && x <= 1.0; };
-  auto unit_open_right = [](double x) { return x >= 0.0 && x < 1.0; };
-  auto tau_range = [](double x) { return x > 0.0 && x <= 1.0; };
+  using namespace config_range;
   static const ConfigFields<DqnConfig> fields =
       ConfigFields<DqnConfig>("dqn")
-          .custom("hidden",
-                  [](DqnConfig& c, const nlohmann::json& v) {
-                    if (!v.is_array() || v.empty()) {
-                      config_bad_value("dqn", "hidden", v, "is not a non-empty array of layer widths");
-                    }
-                    std::vector<int> widths;
-                    for (const auto& w : v) {
-                      const int x = config_integer("dqn", "hidden", w);
-                      if (x <= 0) config_bad_value("dqn", "hidden", v, "has a width that is not > 0");
-                      widths.push_back(x);
-                    }
-                    c.hidden = widths;
-                  })
+          .layer_widths("hidden", &DqnConfig::hidden)
           .number("learning_rate", &DqnConfig::learning_rate, positive, "is not > 0")
           .number("adam_beta1", &DqnConfig::adam_beta1, unit_open_right, "is not in [0, 1)")
           .number("adam_beta2", &DqnConfig::adam_beta2, unit_open_right, "is not in [0, 1)")
@@ -84,7 +68,7 @@ const ConfigFields<DqnConfig>& dqn_fields() {
           .integer("learning_starts", &DqnConfig::learning_starts, 0)
           .integer("train_every", &DqnConfig::train_every, 1)
           .integer("target_update_every", &DqnConfig::target_update_every, 1)
-          .number("tau", &DqnConfig::tau, tau_range, "is not in (0, 1]")
+          .number("tau", &DqnConfig::tau, unit_open_left, "is not in (0, 1]")
           .number("huber_delta", &DqnConfig::huber_delta, positive, "is not > 0")
           .number("max_grad_norm", &DqnConfig::max_grad_norm, non_negative, "is not >= 0")
           .integer("reward_window", &DqnConfig::reward_window, 1)

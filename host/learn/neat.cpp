@@ -38,9 +38,7 @@ NeatConfig neat_preset(const std::string& name) {
 namespace {
 
 const ConfigFields<NeatConfig>& neat_fields() {
-  auto positive = [](double x) { return x > 0.0; };
-  auto non_negative = [](double x) { return x >= 0.0; };
-  auto unit = [](double x) { return x >= 0.0 && x <= 1.0; };
+  using namespace config_range;
   static const ConfigFields<NeatConfig> fields =
       ConfigFields<NeatConfig>("neat")
           .integer("population_size", &NeatConfig::population_size, 2)
@@ -60,18 +58,18 @@ const ConfigFields<NeatConfig>& neat_fields() {
           .integer("elitism_min_size", &NeatConfig::elitism_min_size, 1)
           .number("survival_fraction", &NeatConfig::survival_fraction,
                   [](double x) { return x > 0.0 && x <= 1.0; }, "is not in (0, 1]")
-          .number("mutate_only_fraction", &NeatConfig::mutate_only_fraction, unit, "is not in [0, 1]")
-          .number("interspecies_mating", &NeatConfig::interspecies_mating, unit, "is not in [0, 1]")
-          .number("disabled_inherit", &NeatConfig::disabled_inherit, unit, "is not in [0, 1]")
-          .number("weight_mutation_prob", &NeatConfig::weight_mutation_prob, unit, "is not in [0, 1]")
-          .number("weight_gene_rate", &NeatConfig::weight_gene_rate, unit, "is not in [0, 1]")
-          .number("weight_perturb_prob", &NeatConfig::weight_perturb_prob, unit, "is not in [0, 1]")
+          .number("mutate_only_fraction", &NeatConfig::mutate_only_fraction, unit_closed, "is not in [0, 1]")
+          .number("interspecies_mating", &NeatConfig::interspecies_mating, unit_closed, "is not in [0, 1]")
+          .number("disabled_inherit", &NeatConfig::disabled_inherit, unit_closed, "is not in [0, 1]")
+          .number("weight_mutation_prob", &NeatConfig::weight_mutation_prob, unit_closed, "is not in [0, 1]")
+          .number("weight_gene_rate", &NeatConfig::weight_gene_rate, unit_closed, "is not in [0, 1]")
+          .number("weight_perturb_prob", &NeatConfig::weight_perturb_prob, unit_closed, "is not in [0, 1]")
           .number("weight_perturb_power", &NeatConfig::weight_perturb_power, non_negative, "is not >= 0")
           .number("weight_replace_range", &NeatConfig::weight_replace_range, non_negative, "is not >= 0")
           .number("weight_max", &NeatConfig::weight_max, positive, "is not > 0")
-          .number("add_node_prob", &NeatConfig::add_node_prob, unit, "is not in [0, 1]")
-          .number("add_connection_prob", &NeatConfig::add_connection_prob, unit, "is not in [0, 1]")
-          .number("toggle_enable_prob", &NeatConfig::toggle_enable_prob, unit, "is not in [0, 1]")
+          .number("add_node_prob", &NeatConfig::add_node_prob, unit_closed, "is not in [0, 1]")
+          .number("add_connection_prob", &NeatConfig::add_connection_prob, unit_closed, "is not in [0, 1]")
+          .number("toggle_enable_prob", &NeatConfig::toggle_enable_prob, unit_closed, "is not in [0, 1]")
           .integer("add_connection_attempts", &NeatConfig::add_connection_attempts, 1)
           .integer("max_episode_steps", &NeatConfig::max_episode_steps, 1)
           .integer("checkpoint_every_generations", &NeatConfig::checkpoint_every_generations, 1);
