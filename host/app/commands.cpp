@@ -5,12 +5,14 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "host/app/tasks.hpp"
 #include "host/app/train_config.hpp"
 #include "host/env/mega_balance.hpp"
 #include "host/env/walker_task.hpp"
 #include "host/learn/bench.hpp"
 #include "host/config/config_error.hpp"
 #include "host/learn/dqn.hpp"
+#include "host/learn/evaluate.hpp"
 #include "host/run/run_dir.hpp"
 
 namespace gaitlab::host {
@@ -100,10 +102,6 @@ int run_train(const TrainArgs& args) {
     if (config.task == "walker" && args.connect.port) {
       throw ConfigError("--task walker is simulated only (in-process); it cannot go with --port " + *args.connect.port);
     }
-    if (config.task == "walker" && config.learner == "dqn") {
-      throw ConfigError("--learner dqn on --task walker needs a discretised action space, not written yet; "
-                        "use --learner neat, ars or ddpg");
-    }
     if (config.task == "mega-balance" && config.learner != "dqn") {
       throw ConfigError("--learner " + config.learner + " on --task mega-balance: only dqn so far (" +
                         config.learner + " runs on --task walker)");
@@ -141,18 +139,12 @@ int run_train(const TrainArgs& args) {
   const nlohmann::json* resume_from = checkpoint ? &*checkpoint : nullptr;
   const int threads = std::max(1, args.threads);
 
-  if (config.task == "walker") {
+  if (is_simulated_task(config.task)) {
     if (progress) {
-      std::fprintf(progress, "hostd: training %s on the walker (in-process, %d threads), run %s\n",
-                   config.learner.c_str(), threads, run->path().c_str());
+      std::fprintf(progress, "hostd: training %s on the %s (in-process, %d threads), run %s\n",
+                   config.learner.c_str(), config.task.c_str(), threads, run->path().c_str());
     }
-    const EnvFactory factory = walker_factory();
-    if (config.learner == "neat") train_neat(factory, config.neat, seed, ctx, threads, resume_from);
-    if (config.learner == "ars") train_ars(factory, config.ars, seed, ctx, threads, resume_from);
-    if (config.learner == "ddpg") {
-      const auto env = factory(seed);
-      train_ddpg(*env, config.ddpg, seed, ctx, resume_from);
-    }
+    train_simulated(config, seed, ctx, threads, resume_from);
   } else {
     Connection conn = connect_robot(connect);
     MegaBalanceTask task(*conn.robot, config.mega_balance);
@@ -190,25 +182,41 @@ int run_train(const TrainArgs& args) {
 
 int run_eval(const EvalArgs& args) {
   check_backend_flags(args.connect, args.emulate);
-  const DqnPolicy policy(read_json_file(args.policy, "policy"));
-  MegaBalanceConfig task_config;
+  const nlohmann::json policy = read_json_file(args.policy, "policy");
+  const std::string learner = policy.is_object() ? policy.value("learner", "") : "";
+  // The task is the run's own unless --task says otherwise.
   const fs::path sibling = args.policy.parent_path() / "config.json";
+  std::optional<TrainConfig> run_config;
+  if (fs::exists(sibling)) run_config = train_config_from_json(read_json_file(sibling, "config"));
+  const std::string task = args.task ? *args.task : run_config ? run_config->task : "mega-balance";
+
+  if (is_simulated_task(task)) {
+    if (args.connect.port) {
+      throw ConfigError("--task " + task + " is simulated only (in-process); it cannot go with --port " +
+                        *args.connect.port);
+    }
+    const EnvFactory factory = simulated_task_factory(task, learner);
+    const ActorFactory actor = actor_from_policy(policy, factory(args.seed)->spec());
+    WorkerPool pool(args.threads);
+    nlohmann::json result = to_json(evaluate_episodes(factory, actor, args.episodes, args.seed, pool));
+    result["task"] = task;
+    result["learner"] = learner;
+    std::printf("%s\n", result.dump().c_str());
+    return kExitOk;
+  }
+
+  MegaBalanceConfig task_config;
   if (args.config_file) {
     task_config = load_train_config(args.config_file, std::nullopt, "dqn", "mega-balance").mega_balance;
-  } else if (fs::exists(sibling)) {
-    task_config = train_config_from_json(read_json_file(sibling, "config")).mega_balance;
+  } else if (run_config) {
+    task_config = run_config->mega_balance;
   }
   ConnectOptions connect = args.connect;
   connect.seed = args.seed;
   install_stop_handlers();
   Connection conn = connect_robot(connect);
-  MegaBalanceTask task(*conn.robot, task_config);
-  if (policy.obs_dim() != task.spec().obs_dim || policy.action_count() != task.spec().action_count) {
-    throw ConfigError("policy " + args.policy.string() + ": a network of " + std::to_string(policy.obs_dim()) +
-                      " inputs and " + std::to_string(policy.action_count()) + " actions does not fit task " +
-                      task.spec().name + " (" + std::to_string(task.spec().obs_dim) + " and " +
-                      std::to_string(task.spec().action_count) + ")");
-  }
+  MegaBalanceTask env(*conn.robot, task_config);
+  Actor act = actor_from_policy(policy, env.spec())();
 
   double total_return = 0.0;
   double total_reward = 0.0;
@@ -216,10 +224,10 @@ int run_eval(const EvalArgs& args) {
   int64_t falls = 0;
   int episodes = 0;
   for (; episodes < args.episodes && !stop_requested().load(); ++episodes) {
-    std::vector<float> obs = task.reset();
+    std::vector<float> obs = env.reset();
     double ret = 0.0;
     for (;;) {
-      const StepResult r = task.step(policy.act(obs));
+      const StepResult r = act(env, obs);
       ret += r.reward;
       total_reward += r.reward;
       ++steps;
@@ -235,6 +243,8 @@ int run_eval(const EvalArgs& args) {
                                  {"mean_return", episodes ? total_return / episodes : 0.0},
                                  {"mean_reward", steps ? total_reward / static_cast<double>(steps) : 0.0},
                                  {"falls", falls},
+                                 {"task", task},
+                                 {"learner", learner},
                                  {"robot", conn.robot->describe()}};
   std::printf("%s\n", result.dump().c_str());
   return kExitOk;
@@ -293,8 +303,16 @@ int run_bench(const BenchArgs& args) {
     result = bench_walker_steps(args.seconds);
   } else if (args.name == "neat-xor") {
     result = bench_neat_xor(args.seeds, std::max(1, args.threads));
+  } else if (args.name == "ars-walker") {
+    ArsBenchOptions opts;
+    opts.minutes = args.minutes;
+    opts.threads = std::max(1, args.threads);
+    opts.seed = args.seed;
+    opts.progress = args.quiet ? nullptr : stderr;
+    const ArsConfig config = load_train_config(args.config_file, std::nullopt, "ars", "walker").ars;
+    result = bench_ars(simulated_task_factory("walker", "ars"), config, opts);
   } else {
-    throw ConfigError("bench: unknown benchmark '" + args.name + "' (known: dqn-update, walker-steps, neat-xor)");
+    throw ConfigError("bench: unknown benchmark '" + args.name + "' (known: " + joined(kBenchmarks) + ")");
   }
   std::printf("%s\n", result.dump().c_str());
   return kExitOk;

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "host/app/connect.hpp"
 #include "host/run/run_context.hpp"
@@ -33,6 +34,8 @@ struct TrainArgs {
 
 struct EvalArgs {
   std::filesystem::path policy;
+  std::optional<std::string> task;  // default: the run's config.json, else mega-balance
+  int threads = 1;                  // simulated tasks: episodes run in parallel
   ConnectOptions connect;
   bool emulate = false;
   int episodes = 5;
@@ -50,8 +53,24 @@ struct ProbeArgs {
 struct BenchArgs {
   std::string name;
   double seconds = 3.0;
-  int seeds = 20;   // neat-xor
-  int threads = 1;  // neat-xor
+  int seeds = 20;         // neat-xor
+  int threads = 1;        // neat-xor, ars-walker
+  double minutes = 20.0;  // ars-walker: time budget
+  uint64_t seed = 1;      // ars-walker
+  std::optional<std::filesystem::path> config_file;  // ars-walker: {"ars": {...}} over the walker preset
+  bool quiet = false;     // ars-walker: no progress lines
+};
+
+struct CompareArgs {
+  std::string task = "walker";
+  std::vector<std::string> learners{"dqn", "neat", "ddpg", "ars"};
+  int seeds = 5;                    // seeds 1..N per learner
+  int64_t budget_steps = 200000;    // env steps per run (a population learner may finish its iteration)
+  int eval_episodes = 20;           // held-out episodes judging each final policy
+  std::optional<double> threshold;  // default: the task's solved return (walker: 300)
+  int threads = 1;                  // runs trained side by side, one thread each
+  std::filesystem::path runs_root = "runs";
+  bool quiet = false;
 };
 
 // When no budget flag is given: dqn 3000 steps, neat and ars 20 generations, ddpg 50 000 steps.
@@ -61,5 +80,8 @@ int run_train(const TrainArgs& args);
 int run_eval(const EvalArgs& args);
 int run_probe(const ProbeArgs& args);
 int run_bench(const BenchArgs& args);
+// compare.cpp: every learner x seed as a run under runs/compare__<task>__<time>/, then compare.md
+// and compare.png there.
+int run_compare(const CompareArgs& args);
 
 }  // namespace gaitlab::host

@@ -2,7 +2,8 @@
 //   hostd train   --robot mega --learner dqn [--port PATH | --emulate [--in-process]] ...
 //   hostd eval    --policy FILE [--port PATH | --emulate]
 //   hostd probe   --port PATH [--json]
-//   hostd bench   dqn-update
+//   hostd bench   dqn-update | walker-steps | neat-xor | ars-walker
+//   hostd compare --task walker --learners dqn,neat,ddpg,ars --seeds 5 --budget-steps N
 // Exit codes: 0 done (Ctrl-C included: the run is checkpointed), 1 the robot or the link failed,
 // 2 the command line or a configuration is wrong.
 #include <CLI/CLI.hpp>
@@ -63,6 +64,11 @@ int main(int argc, char** argv) {
   eval_cmd->add_option("--episodes", eval.episodes, "Episodes to run")->capture_default_str();
   eval_cmd->add_option("--seed", eval.seed, "Seed of the emulator")->capture_default_str();
   eval_cmd->add_option("--config", eval.config_file, "Task config (default: the run's config.json)");
+  eval_cmd->add_option("--task", eval.task, "Task (default: the run's, from config.json next to the policy)")
+      ->check(CLI::IsMember(kTasks));
+  eval_cmd->add_option("--threads", eval.threads, "walker: episodes evaluated in parallel")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
 
   ProbeArgs probe;
   CLI::App* probe_cmd = app.add_subcommand("probe", "Handshake with a board, print its capabilities and one sample");
@@ -73,12 +79,38 @@ int main(int argc, char** argv) {
 
   BenchArgs bench;
   CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmarks; each prints one JSON object");
-  bench_cmd->add_option("name", bench.name, "dqn-update, walker-steps, neat-xor")
-      ->required()
-      ->check(CLI::IsMember({"dqn-update", "walker-steps", "neat-xor"}));
+  bench_cmd->add_option("name", bench.name, joined(kBenchmarks))->required()->check(CLI::IsMember(kBenchmarks));
   bench_cmd->add_option("--seconds", bench.seconds, "How long to measure")->capture_default_str();
   bench_cmd->add_option("--seeds", bench.seeds, "neat-xor: seeds 1..N")->check(CLI::Range(1, 1000))->capture_default_str();
-  bench_cmd->add_option("--threads", bench.threads, "neat-xor: parallel evaluations")->check(CLI::Range(1, 64))->capture_default_str();
+  bench_cmd->add_option("--threads", bench.threads, "neat-xor, ars-walker: parallel evaluations")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  bench_cmd->add_option("--minutes", bench.minutes, "ars-walker: wall-time budget")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  bench_cmd->add_option("--seed", bench.seed, "ars-walker: seed")->capture_default_str();
+  bench_cmd->add_option("--config", bench.config_file, "ars-walker: JSON {\"ars\": {...}} over the walker preset");
+  bench_cmd->add_flag("--quiet", bench.quiet, "ars-walker: no progress lines on stderr");
+
+  CompareArgs compare;
+  CLI::App* compare_cmd =
+      app.add_subcommand("compare", "Train several learners x seeds on a simulated task; write compare.md and compare.png");
+  compare_cmd->add_option("--task", compare.task, "Simulated task")->check(CLI::IsMember({"walker"}))->capture_default_str();
+  compare_cmd->add_option("--learners", compare.learners, "Comma-separated learners")
+      ->delimiter(',')
+      ->check(CLI::IsMember(kLearners))
+      ->capture_default_str();
+  compare_cmd->add_option("--seeds", compare.seeds, "Seeds 1..N per learner")->check(CLI::Range(1, 100))->capture_default_str();
+  compare_cmd->add_option("--budget-steps", compare.budget_steps, "Env steps per run")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  compare_cmd->add_option("--eval-episodes", compare.eval_episodes, "Held-out episodes judging each final policy")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  compare_cmd->add_option("--threshold", compare.threshold, "Training return that counts as reached (default: solved, 300)");
+  compare_cmd->add_option("--threads", compare.threads, "Runs trained side by side")->check(CLI::Range(1, 64))->capture_default_str();
+  compare_cmd->add_option("--run-dir", compare.runs_root, "Where the compare directory goes")->capture_default_str();
+  compare_cmd->add_flag("--quiet", compare.quiet, "No progress lines");
 
   try {
     app.parse(argc, argv);
@@ -98,6 +130,7 @@ int main(int argc, char** argv) {
     if (*eval_cmd) return run_eval(eval);
     if (*probe_cmd) return run_probe(probe);
     if (*bench_cmd) return run_bench(bench);
+    if (*compare_cmd) return run_compare(compare);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "hostd: %s\n", e.what());
     return kExitUsage;

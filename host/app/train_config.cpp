@@ -9,12 +9,6 @@ namespace gaitlab::host {
 
 namespace {
 
-std::string joined(const std::vector<std::string>& names) {
-  std::string out;
-  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
-  return out;
-}
-
 void require_member(const std::string& key, const nlohmann::json& v, const std::vector<std::string>& known) {
   if (!v.is_string() || std::find(known.begin(), known.end(), v.get<std::string>()) == known.end()) {
     throw ConfigError("config." + key + ": " + v.dump() + " is not one of " + joined(known));
@@ -41,7 +35,7 @@ TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>&
   TrainConfig c;
   c.learner = learner;
   c.task = task;
-  c.preset = default_preset(learner);
+  c.preset = default_preset(learner, task);
   if (j.contains("preset")) {
     if (!j["preset"].is_string()) throw ConfigError("config.preset: " + j["preset"].dump() + " is not a string");
     c.preset = j["preset"].get<std::string>();
@@ -67,8 +61,8 @@ TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>&
 
 }  // namespace
 
-std::string default_preset(const std::string& learner) {
-  if (learner == "dqn") return "seed002";
+std::string default_preset(const std::string& learner, const std::string& task) {
+  if (learner == "dqn") return task == "walker" ? "walker" : "seed002";
   if (learner == "neat") return "seed004";
   return "walker";
 }

@@ -18,6 +18,7 @@ namespace gaitlab::host {
 // Tasks and learners hostd knows, in the order --help lists them.
 inline const std::vector<std::string> kTasks = {"mega-balance", "walker"};
 inline const std::vector<std::string> kLearners = {"dqn", "neat", "ars", "ddpg"};
+inline const std::vector<std::string> kBenchmarks = {"dqn-update", "walker-steps", "neat-xor", "ars-walker"};
 
 struct TrainConfig {
   std::string robot = "mega";
@@ -31,8 +32,8 @@ struct TrainConfig {
   DdpgConfig ddpg;
 };
 
-// dqn: seed002, neat: seed004, ars: walker, ddpg: walker.
-std::string default_preset(const std::string& learner);
+// dqn: seed002 (walker on the walker), neat: seed004, ars: walker, ddpg: walker.
+std::string default_preset(const std::string& learner, const std::string& task);
 
 // Reads a config file: {"preset": "...", "task": {...mega-balance...}, "<learner>": {...}} for the
 // given learner and task. `preset_override` (from --preset) wins over the file's. Throws ConfigError

@@ -1,14 +1,16 @@
 // ARS in one file: config, rollouts, the iteration (directions, parallel evaluation, top-b step,
-// normaliser update), checkpoint / policy, then the training loop. Rollouts run on the shared
-// parallel_map (thread_pool.hpp).
+// normaliser update), checkpoint / policy, then the training loop. Rollouts run on the caller's
+// WorkerPool (thread_pool.hpp).
 #include "host/learn/ars.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <numeric>
 
 #include "host/config/config_fields.hpp"
+#include "host/learn/evaluate.hpp"
 #include "host/learn/rng.hpp"
 #include "host/learn/thread_pool.hpp"
 
@@ -20,8 +22,13 @@ namespace gaitlab::host {
 
 ArsConfig ars_preset(const std::string& name) {
   if (name == "walker") {
-    // Mania et al.'s BipedalWalker-class settings: alpha 0.02, nu 0.03, 16 directions, top 8, V2-t.
-    return ArsConfig{};
+    // Mania et al.'s BipedalWalker-class settings (alpha 0.02, nu 0.03, 16 directions, top 8, V2-t)
+    // with each training reward clipped to [-1, 1]: unclipped, the -100 of a fall makes standing
+    // still the safest direction and the policy never learns to walk (best -0.8 in 15 minutes);
+    // clipped, one core reaches a 300 evaluation in about 5 minutes.
+    ArsConfig c;
+    c.reward_clip = 1.0;
+    return c;
   }
   throw ConfigError("ars.preset: \"" + name + "\" is not a known preset (known: walker)");
 }
@@ -39,6 +46,7 @@ const ConfigFields<ArsConfig>& ars_fields() {
           .integer("top_directions", &ArsConfig::top_directions, 1)
           .integer("max_episode_steps", &ArsConfig::max_episode_steps, 0)
           .number("reward_shift", &ArsConfig::reward_shift, any, "")
+          .number("reward_clip", &ArsConfig::reward_clip, non_negative, "is < 0")
           .integer("eval_episodes", &ArsConfig::eval_episodes, 0)
           .integer("checkpoint_every_iterations", &ArsConfig::checkpoint_every_iterations, 1);
   return fields;
@@ -63,6 +71,7 @@ nlohmann::json to_json(const ArsConfig& c) {
           {"top_directions", c.top_directions},
           {"max_episode_steps", c.max_episode_steps},
           {"reward_shift", c.reward_shift},
+          {"reward_clip", c.reward_clip},
           {"eval_episodes", c.eval_episodes},
           {"checkpoint_every_iterations", c.checkpoint_every_iterations}};
 }
@@ -75,7 +84,7 @@ namespace {
 
 struct Rollout {
   double episode_return = 0.0;  // raw rewards
-  double shifted_return = 0.0;  // rewards minus reward_shift: what the step uses
+  double shifted_return = 0.0;  // rewards clipped and shifted: what the step uses
   int64_t steps = 0;
   int64_t falls = 0;
   RunningNormalizer visited;  // states seen, when the caller asked for them
@@ -105,7 +114,9 @@ Rollout run_episode(Env& env, const Eigen::MatrixXd& m, const Eigen::VectorXd& m
     StepResult s = env.step(linear_action(m, mean, std_dev, obs));
     ++r.steps;
     r.episode_return += s.reward;
-    r.shifted_return += s.reward - config.reward_shift;
+    const double clipped =
+        config.reward_clip > 0.0 ? std::clamp(s.reward, -config.reward_clip, config.reward_clip) : s.reward;
+    r.shifted_return += clipped - config.reward_shift;
     if (s.fell) ++r.falls;
     if (s.terminated || s.truncated) break;
     if (config.max_episode_steps > 0 && r.steps >= config.max_episode_steps) break;
@@ -140,7 +151,7 @@ int Ars::top_count() const {
   return (config_.version == "V1-t" || config_.version == "V2-t") ? config_.top_directions : config_.directions;
 }
 
-ArsIterationStats Ars::iterate(const EnvFactory& factory, int threads) {
+ArsIterationStats Ars::iterate(const EnvFactory& factory, WorkerPool& pool) {
   const int n = config_.directions;
   const Eigen::Index size = Eigen::Index{action_dim_} * obs_dim_;
   // Each direction has its own stream, keyed by (seed, iteration, direction): the noise and the env
@@ -162,7 +173,7 @@ ArsIterationStats Ars::iterate(const EnvFactory& factory, int threads) {
 
   const bool record = uses_normalizer();
   // Rollout 2i is M + nu*delta_i, 2i+1 is M - nu*delta_i.
-  const std::vector<Rollout> rollouts = parallel_map(static_cast<size_t>(2 * n), threads, [&](size_t k) {
+  const std::vector<Rollout> rollouts = pool.map(static_cast<size_t>(2 * n), [&](size_t k) {
     const size_t i = k / 2;
     const double sign = (k % 2 == 0) ? 1.0 : -1.0;
     const Eigen::MatrixXd m = m_ + sign * config_.noise * deltas[i];
@@ -219,7 +230,7 @@ ArsIterationStats Ars::iterate(const EnvFactory& factory, int threads) {
   if (config_.eval_episodes > 0) {
     Eigen::VectorXd eval_mean, eval_std;
     frozen_statistics(eval_mean, eval_std);
-    const std::vector<Rollout> evals = parallel_map(static_cast<size_t>(config_.eval_episodes), threads, [&](size_t e) {
+    const std::vector<Rollout> evals = pool.map(static_cast<size_t>(config_.eval_episodes), [&](size_t e) {
       Rng stream = make_rng(iteration_seed, static_cast<uint64_t>(n) + e);
       std::unique_ptr<Env> env = factory(stream());
       return run_episode(*env, m_, eval_mean, eval_std, config_, false);
@@ -371,8 +382,9 @@ void train_ars(const EnvFactory& factory, const ArsConfig& config, uint64_t seed
     }
   }
 
+  WorkerPool pool(threads);
   while (!ctx.should_stop(total_steps, episodes, agent.iterations())) {
-    const ArsIterationStats it = agent.iterate(factory, threads);
+    const ArsIterationStats it = agent.iterate(factory, pool);
     total_steps += it.steps;
     episodes += it.episodes;
     if (config.eval_episodes > 0) best_eval = std::max(best_eval, it.eval_return);
@@ -383,6 +395,7 @@ void train_ars(const EnvFactory& factory, const ArsConfig& config, uint64_t seed
     stats.total_steps = total_steps;
     stats.reward_window = it.mean_return;
     stats.falls = it.falls;
+    stats.rollouts = it.episodes;
     stats.extra = {{"iteration", it.iteration + 1},
                    {"episodes", episodes},
                    {"rollouts/mean_return", it.mean_return},
@@ -396,6 +409,72 @@ void train_ars(const EnvFactory& factory, const ArsConfig& config, uint64_t seed
   }
   ctx.save_checkpoint(state());
   ctx.save_policy(agent.policy());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Benchmark
+// ---------------------------------------------------------------------------------------------
+
+nlohmann::json bench_ars(const EnvFactory& factory, const ArsConfig& config, const ArsBenchOptions& opts) {
+  if (!(opts.minutes > 0)) throw ConfigError("bench ars-walker: --minutes " + std::to_string(opts.minutes) + " is not > 0");
+  const auto start = std::chrono::steady_clock::now();
+  auto wall_s = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  const EnvSpec spec = factory(opts.seed)->spec();
+  Ars agent(config, spec.obs_dim, spec.action_dim, opts.seed);
+  WorkerPool pool(opts.threads);
+  // Held-out terrains, the same for every evaluation of the run, so evaluations compare like with like.
+  const uint64_t eval_seed = mix_seed(opts.seed, 0xE7A15EEDull);
+  int64_t episodes = 0;
+  int64_t steps = 0;
+  bool reached = false;
+  EvalSummary best;
+  best.mean_return = -1e300;
+  double best_at = 0.0;
+  auto evaluate = [&] {
+    const ArsPolicy policy(agent.policy());
+    const EvalSummary eval = evaluate_episodes(
+        factory,
+        [&policy] { return [&policy](Env& env, const std::vector<float>& obs) { return env.step(policy.act(obs)); }; },
+        opts.eval_episodes, eval_seed, pool);
+    if (eval.mean_return > best.mean_return) {
+      best = eval;
+      best_at = wall_s();
+    }
+    reached = eval.mean_return >= opts.target;
+    if (opts.progress) {
+      std::fprintf(opts.progress, "ars-walker: iteration %lld episodes %lld eval %.1f +- %.1f (best %.1f) wall %.0f s\n",
+                   static_cast<long long>(agent.iterations()), static_cast<long long>(episodes), eval.mean_return,
+                   eval.std_return, best.mean_return, wall_s());
+      std::fflush(opts.progress);
+    }
+  };
+  int64_t evaluated_at = -1;
+  while (!reached && wall_s() < opts.minutes * 60.0) {
+    const ArsIterationStats it = agent.iterate(factory, pool);
+    episodes += it.episodes;
+    steps += it.steps;
+    const bool promising = config.eval_episodes > 0 && it.eval_return >= opts.target;
+    if (!promising && agent.iterations() % opts.check_every != 0) continue;
+    evaluate();
+    evaluated_at = agent.iterations();
+  }
+  // Out of time: the policy as it ends counts too, so a short budget still reports a real return.
+  if (!reached && evaluated_at != agent.iterations()) evaluate();
+  return {{"bench", "ars-walker"},
+          {"reached", reached},
+          {"eval_return", best.episodes > 0 ? best.mean_return : 0.0},
+          {"eval_std", best.std_return},
+          {"eval_episodes", opts.eval_episodes},
+          {"episodes", episodes},
+          {"iterations", agent.iterations()},
+          {"steps", steps},
+          {"wall_s", reached ? best_at : wall_s()},
+          {"best_at_wall_s", best_at},
+          {"threads", pool.threads()},
+          {"seed", opts.seed},
+          {"minutes", opts.minutes},
+          {"target", opts.target},
+          {"config", to_json(config)}};
 }
 
 }  // namespace gaitlab::host

@@ -3,6 +3,7 @@
 // along random directions. V1 / V2 (running state normalisation) and their -t variants (only the b
 // best directions step). The whole algorithm, config to training loop, is ars.cpp.
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "host/env/env.hpp"
 #include "host/learn/learner.hpp"
 #include "host/learn/normalizer.hpp"
+#include "host/learn/thread_pool.hpp"
 
 namespace gaitlab::host {
 
@@ -23,11 +25,15 @@ struct ArsConfig {
   int top_directions = 8;           // b: best directions used by the -t variants (<= N; V1/V2 use all N)
   int max_episode_steps = 0;        // cut every rollout after this many steps; 0 = the env's own limit
   double reward_shift = 0.0;        // subtracted from every training reward (paper: 1 for Hopper/Walker/Ant)
+  // Each training reward is clipped to [-reward_clip, reward_clip] before the shift; 0 = no clip. On
+  // the walker the -100 of a fall otherwise swamps every difference between directions, and the
+  // search settles on standing still.
+  double reward_clip = 0.0;
   int eval_episodes = 1;            // unperturbed rollouts per iteration, reported as the iteration's return
   int checkpoint_every_iterations = 10;  // iterations between checkpoints (and one at the end)
 };
 
-// "walker" (alpha 0.02, nu 0.03, N 16, b 8, V2-t); anything else throws ConfigError.
+// "walker" (alpha 0.02, nu 0.03, N 16, b 8, V2-t, reward_clip 1); anything else throws ConfigError.
 ArsConfig ars_preset(const std::string& name);
 // Overrides fields of base from j; unknown keys and bad values throw ConfigError naming "ars.<key>".
 ArsConfig ars_config_from_json(const nlohmann::json& j, ArsConfig base);
@@ -49,9 +55,9 @@ class Ars {
  public:
   Ars(const ArsConfig& config, int obs_dim, int action_dim, uint64_t seed);
 
-  // One iteration: N directions, 2N rollouts on fresh envs from the factory (threads workers; the
-  // result does not depend on threads), the step on M, then the normaliser update (V2).
-  ArsIterationStats iterate(const EnvFactory& factory, int threads);
+  // One iteration: N directions, 2N rollouts on fresh envs from the factory (on the pool's workers;
+  // the result does not depend on how many), the step on M, then the normaliser update (V2).
+  ArsIterationStats iterate(const EnvFactory& factory, WorkerPool& pool);
 
   // clip(M * normalised obs, -1, 1) with the current M and statistics.
   std::vector<float> act(const std::vector<float>& obs) const;
@@ -102,5 +108,23 @@ class ArsPolicy {
 // factory; threads <= 1 evaluates serially (same numbers either way).
 void train_ars(const EnvFactory& factory, const ArsConfig& config, uint64_t seed, TrainContext& ctx, int threads,
                const nlohmann::json* resume = nullptr);
+
+struct ArsBenchOptions {
+  double minutes = 20.0;     // wall-time budget
+  double target = 300.0;     // mean evaluation return that ends the benchmark
+  int eval_episodes = 20;    // episodes of each benchmark evaluation
+  int check_every = 25;      // iterations between evaluations even when no single return hit the target
+  int threads = 1;
+  uint64_t seed = 1;
+  FILE* progress = nullptr;  // a line per evaluation, when set
+};
+
+// `hostd bench ars-walker`: trains with config until a benchmark evaluation (opts.eval_episodes
+// episodes on fixed held-out seeds) has a mean >= opts.target, or opts.minutes pass. An evaluation
+// runs whenever an iteration's own evaluation return reaches the target, and every check_every
+// iterations. {"bench":"ars-walker","reached","eval_return","eval_std","eval_episodes","episodes",
+// "iterations","steps","wall_s","best_at_wall_s","threads","seed","minutes","target","config"}; without
+// reaching the target, eval_return is the best evaluation's mean and episodes/steps/wall_s the totals.
+nlohmann::json bench_ars(const EnvFactory& factory, const ArsConfig& config, const ArsBenchOptions& opts);
 
 }  // namespace gaitlab::host

@@ -43,7 +43,17 @@ DqnConfig dqn_preset(const std::string& name) {
     c.max_grad_norm = 10.0;
     return c;
   }
-  throw ConfigError("dqn.preset: \"" + name + "\" is not a known preset (known: seed002, modern)");
+  if (name == "walker") {
+    // The modern preset sized for the walker's 24 observations and 81 grid actions: a wider
+    // network, a longer exploration decay and a later start, as walker episodes run to 1 600 steps.
+    DqnConfig c = dqn_preset("modern");
+    c.hidden = {128, 128};
+    c.epsilon_decay_steps = 50000;
+    c.learning_starts = 5000;
+    c.target_update_every = 1000;
+    return c;
+  }
+  throw ConfigError("dqn.preset: \"" + name + "\" is not a known preset (known: seed002, modern, walker)");
 }
 
 namespace {

@@ -43,7 +43,8 @@ struct DqnConfig {
   int checkpoint_every_episodes = 10;   // episodes between checkpoints (and one at the end)
 };
 
-// "seed002" (the paper's setup) or "modern"; anything else throws ConfigError listing both.
+// "seed002" (the paper's setup), "modern" or "walker" (modern, sized for the discretised walker);
+// anything else throws ConfigError listing them.
 DqnConfig dqn_preset(const std::string& name);
 // Overrides fields of base from j (keys as in to_json). Unknown keys and bad values throw
 // ConfigError naming "dqn.<key>" and the value.

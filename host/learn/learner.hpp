@@ -13,6 +13,7 @@ struct EpisodeStats {
   int64_t total_steps = 0;     // steps since the start of the run (resumes included)
   double reward_window = 0.0;  // mean of the last `window` rewards (seed 002: 1000)
   int64_t falls = 0;           // steps in this episode with tilt beyond the threshold
+  int64_t rollouts = 1;        // episodes this record covers: 1, or a population learner's whole generation
   nlohmann::json extra;        // learner-specific metrics, e.g. {"losses/td_loss": 0.01}
 };
 

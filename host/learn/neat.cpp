@@ -455,8 +455,8 @@ NeatNetwork Neat::network(const Genome& genome) const {
   return NeatNetwork(genome, inputs_, outputs_, config_.bias_input, config_.recurrent, config_.sigmoid_slope);
 }
 
-GenerationStats Neat::epoch(const Fitness& fitness, int threads) {
-  const std::vector<double> scores = parallel_map(population_.size(), threads, [&](size_t i) {
+GenerationStats Neat::epoch(const Fitness& fitness, WorkerPool& pool) {
+  const std::vector<double> scores = pool.map(population_.size(), [&](size_t i) {
     NeatNetwork net = network(population_[i]);
     return fitness(net, i);
   });
@@ -709,6 +709,16 @@ nlohmann::json Neat::policy() const {
 // Training on an Env
 // ---------------------------------------------------------------------------------------------
 
+StepResult neat_step(NeatNetwork& net, Env& env, const std::vector<float>& obs) {
+  const std::vector<double> out = net.activate(std::vector<double>(obs.begin(), obs.end()));
+  if (env.spec().action_dim > 0) {
+    std::vector<float> action(out.size());
+    for (size_t k = 0; k < out.size(); ++k) action[k] = static_cast<float>(2.0 * out[k] - 1.0);
+    return env.step(action);
+  }
+  return env.step(static_cast<int>(std::max_element(out.begin(), out.end()) - out.begin()));
+}
+
 void train_neat(const EnvFactory& make_env, const NeatConfig& config, uint64_t seed, TrainContext& ctx, int threads,
                 const nlohmann::json* resume_from) {
   const EnvSpec spec = make_env(mix_seed(seed, 5))->spec();
@@ -732,6 +742,7 @@ void train_neat(const EnvFactory& make_env, const NeatConfig& config, uint64_t s
     }
   }
 
+  WorkerPool pool(threads);
   while (!ctx.should_stop(total_steps, episodes, neat.generation())) {
     // Every genome of a generation meets the same terrain, each on its own Env built from that seed,
     // so the scores do not depend on which thread ran which genome.
@@ -744,19 +755,9 @@ void train_neat(const EnvFactory& make_env, const NeatConfig& config, uint64_t s
         [&](NeatNetwork& net, size_t i) {
           std::unique_ptr<Env> env = make_env(env_seed);
           std::vector<float> obs = env->reset();
-          std::vector<double> in(obs.size());
-          std::vector<float> action(static_cast<size_t>(continuous ? outputs : 0));
           double episode_return = 0.0;
           for (int t = 0; t < max_steps; ++t) {
-            for (size_t k = 0; k < obs.size(); ++k) in[k] = obs[k];
-            const std::vector<double> out = net.activate(in);
-            StepResult r;
-            if (continuous) {
-              for (size_t k = 0; k < action.size(); ++k) action[k] = static_cast<float>(2.0 * out[k] - 1.0);
-              r = env->step(action);
-            } else {
-              r = env->step(static_cast<int>(std::max_element(out.begin(), out.end()) - out.begin()));
-            }
+            StepResult r = neat_step(net, *env, obs);
             ++steps[i];
             if (r.fell) ++falls[i];
             episode_return += r.reward;
@@ -765,7 +766,7 @@ void train_neat(const EnvFactory& make_env, const NeatConfig& config, uint64_t s
           }
           return episode_return;
         },
-        threads);
+        pool);
     int64_t generation_steps = 0;
     int64_t generation_falls = 0;
     for (size_t i = 0; i < pop; ++i) {
@@ -780,6 +781,7 @@ void train_neat(const EnvFactory& make_env, const NeatConfig& config, uint64_t s
     es.steps = generation_steps;
     es.total_steps = total_steps;
     es.falls = generation_falls;
+    es.rollouts = static_cast<int64_t>(pop);
     es.extra = {{"generation", g.generation},     {"best", g.best_fitness},
                 {"mean", g.mean_fitness},         {"species", g.species},
                 {"best_hidden", g.best_hidden},   {"best_connections", g.best_connections},
@@ -801,6 +803,7 @@ void train_neat(const EnvFactory& make_env, const NeatConfig& config, uint64_t s
 int neat_xor_run(const NeatConfig& config, uint64_t seed, int threads, int max_generations, int64_t* evaluations) {
   static const double kCases[4][3] = {{0, 0, 0}, {0, 1, 1}, {1, 0, 1}, {1, 1, 0}};
   Neat neat(config, 2, 1, seed);
+  WorkerPool pool(threads);
   for (int gen = 1; gen <= max_generations; ++gen) {
     std::vector<char> solved(neat.population().size(), 0);
     const GenerationStats g = neat.epoch(
@@ -815,7 +818,7 @@ int neat_xor_run(const NeatConfig& config, uint64_t seed, int threads, int max_g
           solved[i] = all ? 1 : 0;
           return (4.0 - error) * (4.0 - error);
         },
-        threads);
+        pool);
     if (evaluations != nullptr) *evaluations = g.evaluations;
     if (std::any_of(solved.begin(), solved.end(), [](char s) { return s != 0; })) return g.generation;
   }

@@ -15,6 +15,7 @@
 #include "host/env/env.hpp"
 #include "host/learn/learner.hpp"
 #include "host/learn/rng.hpp"
+#include "host/learn/thread_pool.hpp"
 
 namespace gaitlab::host {
 
@@ -154,6 +155,10 @@ class NeatNetwork {
   std::vector<int> output_index_;
 };
 
+// One step of env driven by net from obs: continuous tasks take output o as the action 2o - 1
+// (the sigmoid's 0..1 onto -1..1), discrete tasks the index of the largest output.
+StepResult neat_step(NeatNetwork& net, Env& env, const std::vector<float>& obs);
+
 struct GenerationStats {
   int generation = 0;         // from 1
   double best_fitness = 0.0;  // best of this generation
@@ -172,9 +177,9 @@ class Neat {
 
   Neat(const NeatConfig& config, int inputs, int outputs, uint64_t seed);
 
-  // Evaluates every genome with fitness(network, genome_index) (through a thread pool when
-  // threads > 1; the result does not depend on it), then speciates and reproduces.
-  GenerationStats epoch(const Fitness& fitness, int threads);
+  // Evaluates every genome with fitness(network, genome_index) on the pool's workers (the result
+  // does not depend on how many), then speciates and reproduces.
+  GenerationStats epoch(const Fitness& fitness, WorkerPool& pool);
 
   const Genome& best() const { return best_; }  // best genome ever evaluated
   const std::vector<Genome>& population() const { return population_; }

@@ -64,6 +64,7 @@ void RunContext::on_episode(const EpisodeStats& s) {
                          {"total_steps", s.total_steps},
                          {"reward_window", s.reward_window},
                          {"falls", s.falls},
+                         {"rollouts", s.rollouts},
                          {"wall_s", wall_s()}};
   if (s.extra.is_object()) line.update(s.extra);
   run_.append_log(line);

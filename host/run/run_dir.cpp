@@ -137,15 +137,22 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
       }
     }
   }
-  const fs::path tmp_png = png.string() + ".tmp.png";
-  const std::string script =
-      "set terminal pngcairo size 900,500 noenhanced\n"
-      "set output '" + tmp_png.string() + "'\n"
+  const std::string plot =
       "set title '" + title + "'\n"
       "set xlabel 'episode'\nset ylabel 'reward window (mean of last rewards)'\n"
       "set y2label 'episode return'\nset y2tics\nset grid\nset key bottom right\n"
       "plot '" + table.string() + "' using 1:2 with lines lw 2 title 'reward window', "
       "'' using 1:3 axes x1y2 with points pt 7 ps 0.4 title 'episode return'\n";
+  const bool ok = render_gnuplot(png, plot, error);
+  std::error_code ec;
+  fs::remove(table, ec);
+  return ok;
+}
+
+bool render_gnuplot(const fs::path& png, const std::string& commands, std::string* error) {
+  const fs::path tmp_png = png.string() + ".tmp.png";
+  const std::string script = "set terminal pngcairo size 900,500 noenhanced\n"
+                             "set output '" + tmp_png.string() + "'\n" + commands;
   const fs::path script_path = png.string() + ".gp";
   {
     std::ofstream s(script_path);
@@ -160,7 +167,6 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
   }
   const int status = p ? ::pclose(p) : -1;
   std::error_code ec;
-  fs::remove(table, ec);
   fs::remove(script_path, ec);
   if (status != 0 || !fs::exists(tmp_png)) {
     fs::remove(tmp_png, ec);
@@ -169,7 +175,7 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
   }
   fs::rename(tmp_png, png, ec);
   if (ec) {
-    if (error) *error = "cannot rename the curve into " + png.string() + ": " + ec.message();
+    if (error) *error = "cannot rename the plot into " + png.string() + ": " + ec.message();
     return false;
   }
   return true;

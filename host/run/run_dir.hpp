@@ -50,4 +50,8 @@ class RunDir {
 bool plot_curve(const std::filesystem::path& log_jsonl, const std::filesystem::path& png,
                 const std::string& title, std::string* error);
 
+// Runs gnuplot on `commands` (everything after the terminal and output lines) into png, atomically:
+// false, with the reason in `error`, when gnuplot is missing or fails.
+bool render_gnuplot(const std::filesystem::path& png, const std::string& commands, std::string* error);
+
 }  // namespace gaitlab::host

@@ -233,7 +233,8 @@ TEST_CASE("ars improves the return of a linear system within a few iterations") 
     INFO(version);
     Ars ars(small_ars(version), 2, 2, 11);
     const double before = mean_return([&](const std::vector<float>& o) { return ars.act(o); }, 2, 20);
-    for (int i = 0; i < 25; ++i) ars.iterate(integrator_factory(2), 1);
+    WorkerPool serial(1);
+    for (int i = 0; i < 25; ++i) ars.iterate(integrator_factory(2), serial);
     const double after = mean_return([&](const std::vector<float>& o) { return ars.act(o); }, 2, 20);
     CHECK(before == Approx(zero_action_return(2)));  // M starts at 0
     CHECK(after > 0.5 * before);                     // at least halves the cost of doing nothing
@@ -246,9 +247,10 @@ TEST_CASE("ars with the same seed gives the same first iteration and another see
   Ars a(small_ars("V2-t"), 2, 2, 5);
   Ars b(small_ars("V2-t"), 2, 2, 5);
   Ars c(small_ars("V2-t"), 2, 2, 6);
-  const ArsIterationStats sa = a.iterate(integrator_factory(2), 1);
-  const ArsIterationStats sb = b.iterate(integrator_factory(2), 1);
-  c.iterate(integrator_factory(2), 1);
+  WorkerPool serial(1);
+  const ArsIterationStats sa = a.iterate(integrator_factory(2), serial);
+  const ArsIterationStats sb = b.iterate(integrator_factory(2), serial);
+  c.iterate(integrator_factory(2), serial);
   CHECK(sa.mean_return == sb.mean_return);
   CHECK(sa.sigma_r == sb.sigma_r);
   CHECK(sa.steps == sb.steps);
@@ -260,9 +262,11 @@ TEST_CASE("ars with the same seed gives the same first iteration and another see
 TEST_CASE("ars parallel evaluation gives exactly the serial result") {
   Ars serial(small_ars("V2-t"), 2, 2, 21);
   Ars parallel(small_ars("V2-t"), 2, 2, 21);
+  WorkerPool one(1);
+  WorkerPool three(3);
   for (int i = 0; i < 4; ++i) {
-    const ArsIterationStats s = serial.iterate(integrator_factory(2), 1);
-    const ArsIterationStats p = parallel.iterate(integrator_factory(2), 3);
+    const ArsIterationStats s = serial.iterate(integrator_factory(2), one);
+    const ArsIterationStats p = parallel.iterate(integrator_factory(2), three);
     CHECK(s.mean_return == p.mean_return);
     CHECK(s.eval_return == p.eval_return);
   }

@@ -253,12 +253,13 @@ TEST_CASE("bad command lines and configs exit 2 and name the key and the value")
   fs::remove_all(dir);
 }
 
-TEST_CASE("neat, ars and ddpg train on the walker in-process and leave a policy and a checkpoint") {
+TEST_CASE("every learner trains on the walker in-process, leaves a policy and a checkpoint, and hostd eval replays it") {
   const fs::path root = fresh_dir("walker");
   const std::vector<std::vector<std::string>> runs = {
       {"--learner", "neat", "--generations", "2", "--threads", "2"},
       {"--learner", "ars", "--generations", "2", "--threads", "2"},
       {"--learner", "ddpg", "--steps", "1200"},
+      {"--learner", "dqn", "--steps", "1200"},
   };
   for (const auto& extra : runs) {
     const fs::path dir = root / extra[1];
@@ -274,17 +275,86 @@ TEST_CASE("neat, ars and ddpg train on the walker in-process and leave a policy 
     CHECK(fs::exists(*run / "policy.json"));
     CHECK(fs::exists(*run / "checkpoints" / "latest.json"));
     const auto log = read_jsonl(*run / "log.jsonl");
-    if (extra[1] != "ddpg") CHECK(log.size() == 2);  // one line per generation / iteration
+    const bool population = extra[1] == "neat" || extra[1] == "ars";
+    if (population) CHECK(log.size() == 2);  // one line per generation / iteration
     REQUIRE_FALSE(log.empty());
     CHECK(log.back().contains("episode_return"));
+    CHECK(log.back()["rollouts"].get<int>() == (extra[1] == "neat" ? 150 : extra[1] == "ars" ? 33 : 1));
     const auto policy = nlohmann::json::parse(std::ifstream(*run / "policy.json"));
     CHECK(policy["learner"] == extra[1]);
+    if (extra[1] == "dqn") CHECK(policy["actions"] == 81);  // the 3-level grid over 4 motors
+
+    // The task comes from the run's config.json; episodes run on held-out terrains.
+    ChildProcess eval({bin("hostd"), "eval", "--policy", (*run / "policy.json").string(), "--episodes", "3",
+                       "--threads", "2"});
+    REQUIRE(eval.wait_exit(60s) == 0);
+    const auto result = nlohmann::json::parse(eval.out());
+    CHECK(result["task"] == "walker");
+    CHECK(result["learner"] == extra[1]);
+    CHECK(result["episodes"] == 3);
+    CHECK(result["steps"].get<int>() >= 3);
+    CHECK(result["min_return"].get<double>() <= result["mean_return"].get<double>());
   }
+
+  // A walker policy does not fit the Mega's task, and the message says by how much.
+  const auto ars_run = run_dir_in(root / "ars");
+  REQUIRE(ars_run);
+  ChildProcess wrong({bin("hostd"), "eval", "--policy", (*ars_run / "policy.json").string(), "--task", "mega-balance",
+                      "--in-process"});
+  REQUIRE(wrong.wait_exit(60s) == 2);
+  CHECK_THAT(wrong.err(), Catch::Contains("24 inputs"));
 
   ChildProcess with_port({bin("hostd"), "train", "--task", "walker", "--learner", "ars", "--port", "/dev/ttyUSB0"});
   REQUIRE(with_port.wait_exit(20s) == 2);
   CHECK_THAT(with_port.err(), Catch::Contains("--port /dev/ttyUSB0"));
   fs::remove_all(root);
+}
+
+TEST_CASE("hostd compare trains learners x seeds and writes compare.md, compare.json and compare.png") {
+  const fs::path root = fresh_dir("compare");
+  ChildProcess compare({bin("hostd"), "compare", "--task", "walker", "--learners", "ars,ddpg", "--seeds", "2",
+                        "--budget-steps", "1500", "--eval-episodes", "2", "--threads", "2", "--run-dir",
+                        root.string()});
+  const auto code = compare.wait_exit(300s);
+  INFO(compare.err());
+  REQUIRE(code == 0);
+  const auto compare_dir = run_dir_in(root);
+  REQUIRE(compare_dir);
+  CHECK_THAT(compare_dir->filename().string(), Catch::StartsWith("walker__compare__2__"));
+  const auto summary = nlohmann::json::parse(std::ifstream(*compare_dir / "compare.json"));
+  REQUIRE(summary["runs"].size() == 4);
+  for (const auto& r : summary["runs"]) {
+    CHECK(r["eval"]["episodes"] == 2);
+    CHECK(r["steps"].get<int>() > 0);
+    const fs::path run = *compare_dir / (r["learner"].get<std::string>() + "-seed" + std::to_string(r["seed"].get<int>()));
+    CHECK(fs::exists(run / "policy.json"));
+    CHECK(fs::exists(run / "log.jsonl"));
+  }
+  std::ifstream md_file(*compare_dir / "compare.md");
+  const std::string md((std::istreambuf_iterator<char>(md_file)), std::istreambuf_iterator<char>());
+  CHECK_THAT(md, Catch::Contains("| ars |") && Catch::Contains("| ddpg |") && Catch::Contains("falls / 100 episodes"));
+  CHECK_THAT(compare.out(), Catch::Contains("compare.md"));
+  CHECK(fs::exists(*compare_dir / "compare.png"));
+
+  ChildProcess bad({bin("hostd"), "compare", "--learners", "ars,ppo", "--run-dir", root.string()});
+  REQUIRE(bad.wait_exit(20s) == 2);
+  CHECK_THAT(bad.err(), Catch::Contains("ppo"));
+  fs::remove_all(root);
+}
+
+TEST_CASE("hostd bench ars-walker reports its best evaluation when the time runs out") {
+  ChildProcess bench({bin("hostd"), "bench", "ars-walker", "--minutes", "0.02", "--threads", "2", "--quiet"});
+  REQUIRE(bench.wait_exit(120s) == 0);
+  const auto b = nlohmann::json::parse(bench.out());
+  CHECK(b["bench"] == "ars-walker");
+  CHECK(b["reached"] == false);  // 1.2 s is far too short to walk
+  CHECK(b["eval_episodes"] == 20);
+  CHECK(b["episodes"].get<int>() > 0);
+  CHECK(b["iterations"].get<int>() >= 1);
+  CHECK(b["eval_return"].get<double>() < 300.0);
+  CHECK(b["eval_return"].get<double>() > -200.0);  // the final policy was evaluated: a real return
+  CHECK(b["wall_s"].get<double>() >= 1.2);
+  CHECK(b["config"]["reward_clip"] == 1.0);
 }
 
 TEST_CASE("hostd bench neat-xor and walker-steps print one JSON object each") {

@@ -3,7 +3,10 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <mutex>
+#include <set>
 #include <stdexcept>
+#include <thread>
 
 #include "host/learn/neat.hpp"
 #include "host/learn/thread_pool.hpp"
@@ -33,8 +36,9 @@ double xor_fitness(gh::NeatNetwork& net) {
 
 std::vector<gh::GenerationStats> run_xor(gh::Neat& neat, int generations, int threads) {
   std::vector<gh::GenerationStats> out;
+  gh::WorkerPool pool(threads);
   for (int i = 0; i < generations; ++i) {
-    out.push_back(neat.epoch([](gh::NeatNetwork& net, size_t) { return xor_fitness(net); }, threads));
+    out.push_back(neat.epoch([](gh::NeatNetwork& net, size_t) { return xor_fitness(net); }, pool));
   }
   return out;
 }
@@ -287,6 +291,38 @@ TEST_CASE("parallel map keeps results in index order and rethrows an item's exce
                                      return 0;
                                    }),
                   std::runtime_error);
+}
+
+TEST_CASE("a worker pool runs batch after batch on the same threads, and survives a throwing item") {
+  gh::WorkerPool pool(2);
+  CHECK(pool.threads() == 2);
+  std::set<std::thread::id> ids;  // over every batch: a pool that respawned threads would exceed 2
+  std::mutex ids_mutex;
+  for (int batch = 0; batch < 50; ++batch) {
+    const auto out = pool.map(64, [&](size_t i) {
+      {
+        const std::lock_guard<std::mutex> lock(ids_mutex);
+        ids.insert(std::this_thread::get_id());
+      }
+      return static_cast<int>(i) + batch;
+    });
+    REQUIRE(out.size() == 64);
+    for (size_t i = 0; i < out.size(); ++i) CHECK(out[i] == static_cast<int>(i) + batch);
+  }
+  CHECK(ids.size() <= 2);
+  CHECK(ids.count(std::this_thread::get_id()) == 0);  // the caller only waits
+  CHECK_THROWS_AS(pool.map(8,
+                           [](size_t i) {
+                             if (i == 3) throw std::runtime_error("item 3");
+                             return 1;
+                           }),
+                  std::runtime_error);
+  const auto after = pool.map(8, [](size_t i) { return static_cast<int>(2 * i); });
+  CHECK(after[7] == 14);
+  gh::WorkerPool inline_pool(1);
+  const auto caller = std::this_thread::get_id();
+  const auto where = inline_pool.map(3, [&](size_t) { return std::this_thread::get_id() == caller ? 1 : 0; });
+  CHECK(where == std::vector<int>{1, 1, 1});
 }
 
 namespace {

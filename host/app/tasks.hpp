@@ -1,0 +1,27 @@
+#pragma once
+// The simulated tasks hostd runs in-process, as the env factory each learner trains and is judged
+// on. One place, so `train`, `eval` and `compare` always agree on what a learner sees.
+#include <string>
+
+#include "host/app/train_config.hpp"
+#include "host/env/env.hpp"
+#include "host/learn/learner.hpp"
+
+namespace gaitlab::host {
+
+// DQN drives the walker through a fixed grid: every motor full back, off or full forward, 3^4 = 81
+// actions (discretised_env.hpp).
+constexpr int kWalkerDqnLevels = 3;
+
+bool is_simulated_task(const std::string& task);  // walker
+
+// The walker for neat, ars and ddpg; the walker on the 3-level grid for dqn. Throws ConfigError for
+// a task that is not simulated in-process.
+EnvFactory simulated_task_factory(const std::string& task, const std::string& learner);
+
+// Runs config.learner's training loop on config.task's simulated envs (threads: parallel
+// evaluations of neat and ars), resuming from `resume_from` when given.
+void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx, int threads,
+                     const nlohmann::json* resume_from = nullptr);
+
+}  // namespace gaitlab::host
