@@ -8,6 +8,13 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic" AND CMAKE_SYSTEM_PROCESSOR STREQUAL "avr
 else()
   set(GAITLAB_AVR OFF)
 endif()
+# The Raspberry Pi cross build (preset `pi`, toolchains/arm-linux-gnueabihf.cmake) has no ODE, Eigen
+# or CLI11: it builds the protocol, the node core, brat-node and the tests that need none of them.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_SYSTEM_PROCESSOR MATCHES "^arm")
+  set(GAITLAB_PI ON)
+else()
+  set(GAITLAB_PI OFF)
+endif()
 
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 add_compile_options(-Wall -Wextra -Werror)
@@ -28,7 +35,27 @@ set(GAITLAB_FREESTANDING_STD 14)
 add_subdirectory(common)
 add_subdirectory(firmware)
 
-if(NOT GAITLAB_AVR)
+if(GAITLAB_PI)
+  find_package(Boost 1.74 REQUIRED)
+  find_package(nlohmann_json 3.11 REQUIRED)
+  find_package(Threads REQUIRED)
+
+  # OFF builds the rest of the Pi tree while firmware/pi does not compile (e.g. mid-change).
+  option(GAITLAB_PI_BRAT_NODE "Pi build: build brat-node (firmware/pi)" ON)
+  if(GAITLAB_PI_BRAT_NODE)
+    add_subdirectory(firmware/pi)
+  endif()
+  if(NOT TARGET brat-node)
+    message(STATUS "gaitlab pi: no brat-node in this build (GAITLAB_PI_BRAT_NODE=${GAITLAB_PI_BRAT_NODE})")
+  endif()
+
+  include(CTest)
+  if(BUILD_TESTING)
+    find_package(Catch2 2.13 REQUIRED)
+    include(Catch)
+    add_subdirectory(tests)
+  endif()
+elseif(NOT GAITLAB_AVR)
   find_package(Eigen3 3.4 REQUIRED NO_MODULE)
   find_package(Boost 1.74 REQUIRED)
   find_package(nlohmann_json 3.11 REQUIRED)
@@ -37,6 +64,7 @@ if(NOT GAITLAB_AVR)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 
+  add_subdirectory(firmware/pi)
   add_subdirectory(sim)
   add_subdirectory(host)
 

@@ -18,6 +18,17 @@ function(gaitlab_add_test name)
   catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES LABELS ${ARG_LABEL})
 endfunction()
 
+# The Pi cross build (GAITLAB_PI, preset pi) has no ODE: only the tests of the parts it builds, run
+# under qemu-arm by ctest.
+if(GAITLAB_PI)
+  add_subdirectory(protocol)
+  add_subdirectory(node)
+  if(TARGET brat-node)  # absent with GAITLAB_PI_BRAT_NODE=OFF
+    add_subdirectory(pi)
+  endif()
+  return()
+endif()
+
 add_subdirectory(protocol)
 add_subdirectory(node)
 add_subdirectory(mega)
@@ -30,3 +41,7 @@ add_subdirectory(host)
 add_subdirectory(integration)
 add_subdirectory(hil)
 add_subdirectory(walker)
+add_subdirectory(brat_sim)
+add_subdirectory(devices)
+add_subdirectory(pi)
+add_subdirectory(pi_qemu)

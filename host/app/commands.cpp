@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "host/app/brat_backends.hpp"
 #include "host/app/tasks.hpp"
 #include "host/app/train_config.hpp"
 #include "host/env/mega_balance.hpp"
@@ -83,6 +84,56 @@ Budget default_budget(const std::string& learner) {
   return b;
 }
 
+namespace {
+
+std::string default_task(const std::string& robot) { return robot == "brat" ? "brat-walk" : "mega-balance"; }
+
+// Which robot, task, learner and backend go together; the message names the one that does not fit.
+void check_task_fits(const TrainConfig& c, const ConnectOptions& connect) {
+  if (c.task == "walker" && connect.port) {
+    throw ConfigError("--task walker is simulated only (in-process); it cannot go with --port " + *connect.port);
+  }
+  if (c.task == "mega-balance" && c.robot != "mega") {
+    throw ConfigError("--task mega-balance is the Mega biped's; --robot " + c.robot + " runs brat-walk");
+  }
+  if (c.task == "brat-walk" && c.robot != "brat") {
+    throw ConfigError("--task brat-walk is the BRAT's; add --robot brat (not --robot " + c.robot + ")");
+  }
+  if (c.task == "mega-balance" && c.learner != "dqn") {
+    throw ConfigError("--learner " + c.learner + " on --task mega-balance: only dqn so far (" + c.learner +
+                      " runs on --task walker)");
+  }
+  if (c.task == "brat-walk" && c.learner == "dqn") {
+    throw ConfigError("--learner dqn on --task brat-walk: the BRAT's actions are continuous joint angles; use neat, "
+                      "ars or ddpg");
+  }
+}
+
+// --init-from: the population of a finished NEAT run (the simulated one, usually) starts this run.
+nlohmann::json init_checkpoint(const std::filesystem::path& from, const TrainConfig& config) {
+  const RunDir source = RunDir::open(from);
+  const TrainConfig theirs = train_config_from_json(source.read_config());
+  if (config.learner != "neat" || theirs.learner != "neat") {
+    throw ConfigError("--init-from " + from.string() + ": seeds a neat run from a neat run (this run: " +
+                      config.learner + ", that one: " + theirs.learner + ")");
+  }
+  if (theirs.task != config.task) {
+    throw ConfigError("--init-from " + from.string() + ": that run trained " + theirs.task + ", this one " +
+                      config.task);
+  }
+  std::optional<nlohmann::json> state = source.read_checkpoint();
+  if (!state) throw std::runtime_error("--init-from " + from.string() + ": the run has no checkpoint");
+  // The population, species and innovations carry over; the counters of the old run do not.
+  (*state)["loop"] = {{"total_steps", 0}, {"episodes", 0}};
+  return *state;
+}
+
+int64_t checkpoint_generation(const nlohmann::json& state) {
+  return state.at("neat").value("generation", int64_t{0});
+}
+
+}  // namespace
+
 int run_train(const TrainArgs& args) {
   check_backend_flags(args.connect, args.emulate);
   TrainConfig config;
@@ -97,15 +148,11 @@ int run_train(const TrainArgs& args) {
     checkpoint = run->read_checkpoint();
     if (!checkpoint) throw std::runtime_error(args.resume->string() + " has no checkpoint to resume from");
   } else {
-    config = load_train_config(args.config_file, args.preset, args.learner, args.task);
+    const std::string task = args.task ? *args.task : default_task(args.robot);
+    config = load_train_config(args.config_file, args.preset, args.learner, task);
     config.robot = args.robot;
-    if (config.task == "walker" && args.connect.port) {
-      throw ConfigError("--task walker is simulated only (in-process); it cannot go with --port " + *args.connect.port);
-    }
-    if (config.task == "mega-balance" && config.learner != "dqn") {
-      throw ConfigError("--learner " + config.learner + " on --task mega-balance: only dqn so far (" +
-                        config.learner + " runs on --task walker)");
-    }
+    check_task_fits(config, args.connect);
+    if (args.init_from) checkpoint = init_checkpoint(*args.init_from, config);
     run.emplace(RunDir::create(args.runs_root, make_run_id(config.task, config.learner, seed)));
   }
 
@@ -113,14 +160,18 @@ int run_train(const TrainArgs& args) {
   connect.robot = config.robot;
   connect.seed = seed;
   connect.emulator_events = run->path() / "emulator.jsonl";
+  // The BRAT's emulator runs in-process: only there can brat-walk stand a fallen robot back up.
+  if (config.robot == "brat") connect.in_process = true;
   const Backend backend = config.task == "walker" ? Backend::EmulatorInProcess
                           : connect.port          ? Backend::Port
                           : connect.in_process    ? Backend::EmulatorInProcess
                                                   : Backend::EmulatorPty;
 
-  const Budget budget = args.budget.steps || args.budget.episodes || args.budget.generations || args.budget.minutes
-                            ? args.budget
-                            : default_budget(config.learner);
+  Budget budget = args.budget.steps || args.budget.episodes || args.budget.generations || args.budget.minutes
+                      ? args.budget
+                      : default_budget(config.learner);
+  // A run seeded from another counts its generations from where that one stopped.
+  if (args.init_from && budget.generations > 0) budget.generations += checkpoint_generation(*checkpoint);
   nlohmann::json saved = to_json(config);
   saved["run"] = {{"seed", seed},
                   {"port", connect.port ? *connect.port : ""},
@@ -147,14 +198,23 @@ int run_train(const TrainArgs& args) {
     train_simulated(config, seed, ctx, threads, resume_from);
   } else {
     Connection conn = connect_robot(connect);
-    MegaBalanceTask task(*conn.robot, config.mega_balance);
     if (progress) {
       const std::string where = conn.backend == Backend::EmulatorPty ? "gaitlab-emu over " + conn.robot->describe()
                                                                        : conn.robot->describe();
       std::fprintf(progress, "hostd: training %s on %s, run %s\n", config.learner.c_str(), where.c_str(),
                    run->path().c_str());
     }
-    train_dqn(task, config.dqn, seed, ctx, resume_from);
+    if (config.task == "brat-walk") {
+      BratWalkBackends walk(conn, args.ask_distance);
+      const EnvFactory factory = walk.factory(*conn.robot, config.brat_walk);
+      // One robot: genomes and directions take turns on it.
+      if (config.learner == "neat") train_neat(factory, config.neat, seed, ctx, 1, resume_from);
+      if (config.learner == "ars") train_ars(factory, config.ars, seed, ctx, 1, resume_from);
+      if (config.learner == "ddpg") train_ddpg(*factory(seed), config.ddpg, seed, ctx, resume_from);
+    } else {
+      MegaBalanceTask task(*conn.robot, config.mega_balance);
+      train_dqn(task, config.dqn, seed, ctx, resume_from);
+    }
     conn.robot->stop();
   }
   if (progress && ::isatty(::fileno(progress))) std::fputc('\n', progress);
@@ -184,6 +244,10 @@ int run_eval(const EvalArgs& args) {
   check_backend_flags(args.connect, args.emulate);
   const nlohmann::json policy = read_json_file(args.policy, "policy");
   const std::string learner = policy.is_object() ? policy.value("learner", "") : "";
+  if (std::find(kLearners.begin(), kLearners.end(), learner) == kLearners.end()) {
+    throw ConfigError("policy " + args.policy.string() + ": \"learner\" " + nlohmann::json(learner).dump() +
+                      " is not a known learner (known: " + joined(kLearners) + ")");
+  }
   // The task is the run's own unless --task says otherwise.
   const fs::path sibling = args.policy.parent_path() / "config.json";
   std::optional<TrainConfig> run_config;
@@ -205,17 +269,31 @@ int run_eval(const EvalArgs& args) {
     return kExitOk;
   }
 
-  MegaBalanceConfig task_config;
+  // The task's settings: --config, else the run's own, else the defaults.
+  TrainConfig task_config;
+  task_config.task = task;
   if (args.config_file) {
-    task_config = load_train_config(args.config_file, std::nullopt, "dqn", "mega-balance").mega_balance;
+    task_config = load_train_config(args.config_file, std::nullopt, learner, task);
   } else if (run_config) {
-    task_config = run_config->mega_balance;
+    task_config = *run_config;
   }
   ConnectOptions connect = args.connect;
   connect.seed = args.seed;
+  connect.robot = task == "brat-walk" ? "brat" : "mega";
+  if (connect.robot == "brat" && !connect.port) connect.in_process = true;
   install_stop_handlers();
   Connection conn = connect_robot(connect);
-  MegaBalanceTask env(*conn.robot, task_config);
+  std::optional<BratWalkBackends> walk;
+  std::unique_ptr<Env> task_env;
+  BratWalkTask* brat = nullptr;
+  if (task == "brat-walk") {
+    walk.emplace(conn, false, args.truth_file);
+    task_env = walk->factory(*conn.robot, task_config.brat_walk)(args.seed);
+    brat = static_cast<BratWalkTask*>(task_env.get());
+  } else {
+    task_env = std::make_unique<MegaBalanceTask>(*conn.robot, task_config.mega_balance);
+  }
+  Env& env = *task_env;
   Actor act = actor_from_policy(policy, env.spec())();
 
   double total_return = 0.0;
@@ -223,6 +301,7 @@ int run_eval(const EvalArgs& args) {
   int64_t steps = 0;
   int64_t falls = 0;
   int episodes = 0;
+  nlohmann::json distances = nlohmann::json::array();
   for (; episodes < args.episodes && !stop_requested().load(); ++episodes) {
     std::vector<float> obs = env.reset();
     double ret = 0.0;
@@ -236,9 +315,10 @@ int run_eval(const EvalArgs& args) {
       if (r.terminated || r.truncated || stop_requested().load()) break;
     }
     total_return += ret;
+    if (brat) distances.push_back(brat->episode_distance());
   }
   conn.robot->stop();
-  const nlohmann::json result = {{"episodes", episodes},
+  nlohmann::json result = {{"episodes", episodes},
                                  {"steps", steps},
                                  {"mean_return", episodes ? total_return / episodes : 0.0},
                                  {"mean_reward", steps ? total_reward / static_cast<double>(steps) : 0.0},
@@ -246,6 +326,7 @@ int run_eval(const EvalArgs& args) {
                                  {"task", task},
                                  {"learner", learner},
                                  {"robot", conn.robot->describe()}};
+  if (brat) result["distance_m"] = distances;
   std::printf("%s\n", result.dump().c_str());
   return kExitOk;
 }

@@ -18,7 +18,7 @@ constexpr int kExitUsage = 2;
 
 struct TrainArgs {
   std::string robot = "mega";
-  std::string task = "mega-balance";
+  std::optional<std::string> task;  // default: mega-balance for the mega, brat-walk for the brat
   std::string learner = "dqn";
   ConnectOptions connect;
   bool emulate = false;
@@ -30,12 +30,15 @@ struct TrainArgs {
   std::optional<std::filesystem::path> resume;
   int threads = 1;  // population learners evaluate this many genomes / directions at once
   bool quiet = false;
+  std::optional<std::filesystem::path> init_from;  // neat: start from this run's population
+  bool ask_distance = false;  // brat-walk on a real robot: ask the operator for the distance walked
 };
 
 struct EvalArgs {
   std::filesystem::path policy;
   std::optional<std::string> task;  // default: the run's config.json, else mega-balance
   int threads = 1;                  // simulated tasks: episodes run in parallel
+  std::optional<std::filesystem::path> truth_file;  // brat-walk over a port to the device rig: its --truth
   ConnectOptions connect;
   bool emulate = false;
   int episodes = 5;

@@ -22,7 +22,7 @@ Connection connect_robot(const ConnectOptions& options) {
   }
   if (options.in_process) {
     c.backend = Backend::EmulatorInProcess;
-    c.robot = Session::open(make_inprocess_transport(options.robot, options.seed), options.session);
+    c.robot = Session::open(make_inprocess_transport(options.robot, options.seed, &c.in_process), options.session);
     return c;
   }
   c.backend = Backend::EmulatorPty;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "host/app/emulator_process.hpp"
+#include "host/app/inprocess_transport.hpp"
 #include "host/link/session.hpp"
 
 namespace gaitlab::host {
@@ -27,6 +28,7 @@ struct Connection {
   Backend backend = Backend::Port;
   std::unique_ptr<EmulatorProcess> emulator;  // declared first: destroyed after the session
   std::unique_ptr<Robot> robot;
+  EmulatorAccess* in_process = nullptr;  // in-process only: the emulator behind the robot
 };
 
 // Throws LinkError (nothing answers, versions disagree) or std::runtime_error (emulator missing).

@@ -11,7 +11,7 @@ namespace gaitlab::host {
 
 namespace {
 
-class InProcessTransport final : public Transport {
+class InProcessTransport final : public Transport, public EmulatorAccess {
  public:
   InProcessTransport(const std::string& robot, uint64_t seed)
       : robot_(robot), emulator_(make_options(robot, seed)), last_(Clock::now()) {}
@@ -45,6 +45,11 @@ class InProcessTransport final : public Transport {
 
   std::string describe() const override { return "emulator (in-process, " + robot_ + ")"; }
 
+  void with(const std::function<void(sim::Emulator&)>& fn) override {
+    std::lock_guard lock(mutex_);
+    fn(emulator_);
+  }
+
  private:
   using Clock = std::chrono::steady_clock;
   static sim::EmuOptions make_options(const std::string& robot, uint64_t seed) {
@@ -64,8 +69,11 @@ class InProcessTransport final : public Transport {
 
 }  // namespace
 
-std::unique_ptr<Transport> make_inprocess_transport(const std::string& robot, uint64_t seed) {
-  return std::make_unique<InProcessTransport>(robot, seed);
+std::unique_ptr<Transport> make_inprocess_transport(const std::string& robot, uint64_t seed,
+                                                    EmulatorAccess** access) {
+  auto t = std::make_unique<InProcessTransport>(robot, seed);
+  if (access) *access = t.get();
+  return t;
 }
 
 }  // namespace gaitlab::host

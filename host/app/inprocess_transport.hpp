@@ -1,14 +1,27 @@
 #pragma once
 // The emulator inside hostd: the same node core and ODE model as gaitlab-emu, reached through the same
 // framed bytes, without a pty or a second process.
+#include <functional>
 #include <memory>
 #include <string>
 
 #include "host/link/transport.hpp"
+#include "sim/emu/emulator.hpp"
 
 namespace gaitlab::host {
 
-// Throws std::invalid_argument naming an unknown robot.
-std::unique_ptr<Transport> make_inprocess_transport(const std::string& robot, uint64_t seed);
+// The emulator behind an in-process transport, for what only a simulation offers (ground truth,
+// standing the robot up). The session's heartbeat thread drives the same emulator, so every access
+// runs under the transport's lock.
+class EmulatorAccess {
+ public:
+  virtual ~EmulatorAccess() = default;
+  virtual void with(const std::function<void(sim::Emulator&)>& fn) = 0;
+};
+
+// Throws std::invalid_argument naming an unknown robot. *access, when given, points into the
+// transport (valid while it lives).
+std::unique_ptr<Transport> make_inprocess_transport(const std::string& robot, uint64_t seed,
+                                                    EmulatorAccess** access = nullptr);
 
 }  // namespace gaitlab::host

@@ -24,11 +24,12 @@ int main(int argc, char** argv) {
 
   TrainArgs train;
   CLI::App* train_cmd = app.add_subcommand("train", "Train a learner on a robot; writes runs/<id>/");
-  train_cmd->add_option("--robot", train.robot, "Robot: mega")->check(CLI::IsMember({"mega"}))->capture_default_str();
-  train_cmd->add_option("--task", train.task, "Task: mega-balance (the robot), walker (simulated only)")
-      ->check(CLI::IsMember(kTasks))
-      ->capture_default_str();
-  train_cmd->add_option("--learner", train.learner, "Learner: dqn (mega-balance); neat, ars, ddpg (walker)")
+  train_cmd->add_option("--robot", train.robot, "Robot: mega, brat")->check(CLI::IsMember(kRobots))->capture_default_str();
+  train_cmd->add_option("--task", train.task,
+                        "Task: mega-balance (mega), brat-walk (brat), walker (simulated only); default: the robot's")
+      ->check(CLI::IsMember(kTasks));
+  train_cmd->add_option("--learner", train.learner,
+                        "Learner: dqn (mega-balance, walker); neat, ars, ddpg (walker, brat-walk)")
       ->check(CLI::IsMember(kLearners))
       ->capture_default_str();
   train_cmd->add_option("--port", train.connect.port,
@@ -53,6 +54,10 @@ int main(int argc, char** argv) {
                         "Learner preset (dqn: seed002, modern; neat: seed004, xor; ars: walker; ddpg: walker, cleanrl)");
   train_cmd->add_option("--resume", train.resume, "Continue the run in this directory from its checkpoint");
   train_cmd->add_flag("--quiet", train.quiet, "No progress output");
+  train_cmd->add_option("--init-from", train.init_from,
+                        "neat: start from this run's population (e.g. a simulated brat-walk run, for the real robot)");
+  train_cmd->add_flag("--ask-distance", train.ask_distance,
+                      "brat-walk on a real robot: ask for the distance walked after each episode");
 
   EvalArgs eval;
   CLI::App* eval_cmd = app.add_subcommand("eval", "Replay a policy.json on a robot, greedily");
@@ -66,6 +71,8 @@ int main(int argc, char** argv) {
   eval_cmd->add_option("--config", eval.config_file, "Task config (default: the run's config.json)");
   eval_cmd->add_option("--task", eval.task, "Task (default: the run's, from config.json next to the policy)")
       ->check(CLI::IsMember(kTasks));
+  eval_cmd->add_option("--truth", eval.truth_file,
+                       "brat-walk against gaitlab-emu's device rig: its --truth file (distance and falls)");
   eval_cmd->add_option("--threads", eval.threads, "walker: episodes evaluated in parallel")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();

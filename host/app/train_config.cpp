@@ -27,7 +27,7 @@ TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>&
   }
   require_member("learner", nlohmann::json(learner), kLearners);
   require_member("task_name", nlohmann::json(task), kTasks);
-  if (j.contains("robot")) require_member("robot", j["robot"], {"mega"});
+  if (j.contains("robot")) require_member("robot", j["robot"], kRobots);
   if (j.contains("learner") && j["learner"] != learner) {
     throw ConfigError("config.learner: " + j["learner"].dump() + " disagrees with --learner " + learner);
   }
@@ -50,11 +50,15 @@ TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>&
   if (j.contains("neat")) c.neat = neat_config_from_json(j["neat"], c.neat);
   if (j.contains("ars")) c.ars = ars_config_from_json(j["ars"], c.ars);
   if (j.contains("ddpg")) c.ddpg = ddpg_config_from_json(j["ddpg"], c.ddpg);
+  if (j.contains("robot")) c.robot = j["robot"].get<std::string>();
   if (j.contains("task")) {
-    if (task != "mega-balance") {
+    if (task == "mega-balance") {
+      c.mega_balance = mega_balance_config_from_json(j["task"], c.mega_balance);
+    } else if (task == "brat-walk") {
+      c.brat_walk = brat_walk_config_from_json(j["task"], c.brat_walk);
+    } else {
       throw ConfigError("config.task: task " + task + " has no settings (value " + j["task"].dump() + ")");
     }
-    c.mega_balance = mega_balance_config_from_json(j["task"], c.mega_balance);
   }
   return c;
 }
@@ -89,6 +93,7 @@ TrainConfig load_train_config(const std::optional<std::filesystem::path>& file,
 nlohmann::json to_json(const TrainConfig& c) {
   nlohmann::json j = {{"robot", c.robot}, {"task_name", c.task}, {"learner", c.learner}, {"preset", c.preset}};
   if (c.task == "mega-balance") j["task"] = to_json(c.mega_balance);
+  if (c.task == "brat-walk") j["task"] = to_json(c.brat_walk);
   if (c.learner == "dqn") j["dqn"] = to_json(c.dqn);
   if (c.learner == "neat") j["neat"] = to_json(c.neat);
   if (c.learner == "ars") j["ars"] = to_json(c.ars);

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "host/env/brat_walk.hpp"
 #include "host/env/mega_balance.hpp"
 #include "host/learn/ars.hpp"
 #include "host/learn/ddpg.hpp"
@@ -16,7 +17,8 @@
 namespace gaitlab::host {
 
 // Tasks and learners hostd knows, in the order --help lists them.
-inline const std::vector<std::string> kTasks = {"mega-balance", "walker"};
+inline const std::vector<std::string> kRobots = {"mega", "brat"};
+inline const std::vector<std::string> kTasks = {"mega-balance", "walker", "brat-walk"};
 inline const std::vector<std::string> kLearners = {"dqn", "neat", "ars", "ddpg"};
 inline const std::vector<std::string> kBenchmarks = {"dqn-update", "walker-steps", "neat-xor", "ars-walker"};
 
@@ -26,6 +28,7 @@ struct TrainConfig {
   std::string learner = "dqn";
   std::string preset;  // the learner's preset; empty until resolved (default_preset)
   MegaBalanceConfig mega_balance;
+  BratWalkConfig brat_walk;
   DqnConfig dqn;
   NeatConfig neat;
   ArsConfig ars;

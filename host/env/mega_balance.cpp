@@ -50,14 +50,6 @@ nlohmann::json to_json(const MegaBalanceConfig& c) {
           {"reset_pose", c.reset_pose}};
 }
 
-double tilt_deg(const RobotSample& s, int up_axis) {
-  const auto& a = s.accel_g;
-  const double norm = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-  if (norm < 1e-9) return 90.0;  // free fall or a dead sensor: treat as the worst tilt
-  const double c = std::clamp(a[static_cast<size_t>(up_axis)] / norm, -1.0, 1.0);
-  return std::acos(c) * 180.0 / std::numbers::pi;
-}
-
 MegaBalanceTask::MegaBalanceTask(Robot& robot, const MegaBalanceConfig& config)
     : robot_(robot), config_(config), spec_{"mega-balance", 6, 2 * kMegaJoints} {
   const auto& caps = robot_.capabilities();

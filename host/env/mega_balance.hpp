@@ -32,9 +32,6 @@ struct MegaBalanceConfig {
 MegaBalanceConfig mega_balance_config_from_json(const nlohmann::json& j, MegaBalanceConfig base = {});
 nlohmann::json to_json(const MegaBalanceConfig& c);
 
-// Tilt of the sensor's up axis from the measured gravity direction, in degrees (0 = level).
-double tilt_deg(const RobotSample& s, int up_axis);
-
 class MegaBalanceTask : public Env {
  public:
   MegaBalanceTask(Robot& robot, const MegaBalanceConfig& config);

@@ -1,7 +1,9 @@
 #pragma once
 // A robot as hostd sees it: capabilities, one command answered by one sample, and stop. The session
 // over a transport implements it (host/link/session.hpp); tasks use only this interface.
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -28,6 +30,16 @@ struct RobotSample {
   bool moved() const { return flags & proto::kSampleMoved; }
   bool estopped() const { return flags & proto::kSampleEstopped; }
 };
+
+// Tilt of the sensor's up axis from the measured gravity direction, in degrees (0 = level; 90 for
+// a zero reading: free fall or a dead sensor count as the worst tilt).
+inline double tilt_deg(const RobotSample& s, int up_axis) {
+  const auto& a = s.accel_g;
+  const double norm = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+  if (norm < 1e-9) return 90.0;
+  const double c = std::clamp(a[static_cast<size_t>(up_axis)] / norm, -1.0, 1.0);
+  return std::acos(c) * 180.0 / 3.14159265358979323846;
+}
 
 class Robot {
  public:

@@ -6,36 +6,50 @@
 
 #include "common/frame.hpp"
 #include "firmware/core/node.hpp"
+#include "firmware/pi/brat_config.hpp"
+#include "sim/emu/brat_sim_hal.hpp"
 #include "sim/emu/sim_hal.hpp"
 
 namespace gaitlab::sim {
+
+std::array<proto::JointSpec, 6> brat_default_limits() {
+  // brat-node's own default wiring (firmware/pi/brat.json): the emulated board reports what the
+  // real one does out of the box.
+  const pi::BratConfig config = pi::default_brat_config();
+  std::array<proto::JointSpec, 6> limits{};
+  for (size_t j = 0; j < limits.size(); ++j) {
+    limits[j] = {proto::JointKind::ServoMicros, static_cast<int16_t>(config.joints[j].min_us),
+                 static_cast<int16_t>(config.joints[j].max_us)};
+  }
+  return limits;
+}
+
 namespace {
 
-node::BoardInfo mega_board_info() {
-  node::BoardInfo info{};
-  info.robot = proto::RobotKind::Mega;
-  info.fw_major = 0;
-  info.fw_minor = 1;
-  info.fw_patch = 0;
-  info.reset_cause = 0;  // the emulator has no MCUSR
-  info.sensor = proto::SensorKind::Adxl345;
-  info.accel_lsb_per_g = 256;
-  info.up_axis = 0;  // the ADXL345's +X points up (mega_model.hpp)
-  info.up_sign = 1;
-  info.joint_count = MegaModel::kJoints;
-  for (int i = 0; i < MegaModel::kJoints; ++i) {
-    info.joints[i].kind = proto::JointKind::StepperSteps;
-    info.joints[i].min = MegaModel::kJointLimits[i].min_steps;
-    info.joints[i].max = MegaModel::kJointLimits[i].max_steps;
+// The robot behind the node: exactly one model, and the HAL over it.
+struct SimRobot {
+  std::unique_ptr<MegaModel> mega;
+  std::unique_ptr<BratModel> brat;
+  std::unique_ptr<SimHalBase> hal;
+};
+
+SimRobot make_robot(const EmuOptions& o) {
+  SimRobot r;
+  if (o.robot == "mega") {
+    r.mega = std::make_unique<MegaModel>(MegaParams{}, o.seed);
+    r.hal = std::make_unique<MegaSimHal>(*r.mega);
+  } else {
+    r.brat = std::make_unique<BratModel>(BratConfig{}, o.seed);
+    r.hal = std::make_unique<BratSimHal>(*r.brat, brat_default_limits());
   }
-  return info;
+  return r;
 }
 
 }  // namespace
 
 struct Emulator::Impl {
-  MegaModel model;
-  SimHal hal;
+  SimRobot robot;
+  SimHalBase& hal;
   node::Node node;
   proto::FrameReceiver host_tap;  // reads the host's frames only to report HELLO nonces
   uint32_t last_nonce = 0;
@@ -48,7 +62,7 @@ struct Emulator::Impl {
   std::function<void(const nlohmann::json&)> sink;
 
   Impl(const EmuOptions& o, const node::NodeConfig& config)
-      : model(MegaParams{}, o.seed), hal(model), node(hal, mega_board_info(), config) {}
+      : robot(make_robot(o)), hal(*robot.hal), node(hal, hal.board_info(), config) {}
 };
 
 namespace {
@@ -60,7 +74,9 @@ node::NodeConfig config_for(const EmuOptions& o) {
 }
 
 const EmuOptions& validated(const EmuOptions& o) {
-  if (o.robot != "mega") throw std::invalid_argument("unknown robot '" + o.robot + "' (known: mega)");
+  if (o.robot != "mega" && o.robot != "brat") {
+    throw std::invalid_argument("unknown robot '" + o.robot + "' (known: mega, brat)");
+  }
   return o;
 }
 
@@ -116,11 +132,27 @@ size_t Emulator::take_for_host(uint8_t* out, size_t cap) { return impl_->hal.tak
 
 bool Emulator::executing() const { return impl_->node.state() == proto::NodeState::Executing; }
 
-const MegaModel& Emulator::model() const { return impl_->model; }
+const MegaModel& Emulator::mega_model() const {
+  if (!impl_->robot.mega) throw std::logic_error("emulator: robot " + options_.robot + " has no MegaModel");
+  return *impl_->robot.mega;
+}
+
+BratModel& Emulator::brat_model() {
+  if (!impl_->robot.brat) throw std::logic_error("emulator: robot " + options_.robot + " has no BratModel");
+  return *impl_->robot.brat;
+}
+
+double Emulator::physics_dt_s() const { return impl_->hal.dt_s(); }
+
+void Emulator::reset_world(uint64_t seed) {
+  BratModel& model = brat_model();
+  static_cast<BratSimHal&>(impl_->hal).stand_neutral();
+  model.reset(seed);
+}
 
 double Emulator::sim_time_s() const { return static_cast<double>(impl_->hal.now_us()) * 1e-6; }
 
-uint64_t Emulator::physics_steps() const { return impl_->model.step_count(); }
+uint64_t Emulator::physics_steps() const { return impl_->hal.physics_steps(); }
 
 void Emulator::run_command_lockstep() {
   const uint64_t period_us = static_cast<uint64_t>(impl_->node.config().heartbeat_period_ms) * 1000;
@@ -143,7 +175,7 @@ void Emulator::advance(double wall_elapsed_s) {
   if (wall_elapsed_s < 0.0) wall_elapsed_s = 0.0;
   if (options_.realtime) {
     impl_->realtime_debt_s = std::min(impl_->realtime_debt_s + wall_elapsed_s, kMaxRealtimeCatchUpS);
-    const double dt = impl_->model.dt();
+    const double dt = impl_->hal.dt_s();
     while (impl_->realtime_debt_s >= dt) {
       impl_->realtime_debt_s -= dt;
       impl_->hal.step_physics();

@@ -1,11 +1,12 @@
 #pragma once
-// The emulated board: the node core (firmware/core) running on SimHal over a MegaModel. Bytes in and
-// out are exactly what a real board sends over its serial port, so hostd can use it in-process or
-// through the pty program (gaitlab-emu) and cannot tell it from hardware.
+// The emulated board: the node core (firmware/core) running on a simulated HAL (MegaSimHal over a
+// MegaModel, or BratSimHal over a BratModel). Bytes in and out are exactly what a real board sends
+// over its serial port, so hostd can use it in-process or through the pty program (gaitlab-emu) and
+// cannot tell it from hardware.
 //
 // Timing.
-//   LOCKSTEP (default): physics steps only while a command executes (plus SimHal's fixed 20 ms
-//     settle before the sample), as fast as the CPU allows, whatever the wall time; so the sequence
+//   LOCKSTEP (default): physics steps only while a command executes (plus, on the Mega, a fixed
+//     20 ms settle before the sample), as fast as the CPU allows, whatever the wall time; so the sequence
 //     of samples is a pure function of the seed and the commands. While idle the physics is frozen
 //     and the sim clock advances by the wall time passed to advance(), so heartbeats flow and the
 //     watchdog fires when the host is silent.
@@ -34,6 +35,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sim/brat/brat_model.hpp"
+#include "firmware/core/hal.hpp"
 #include "sim/mega/mega_model.hpp"
 
 namespace gaitlab::sim {
@@ -44,6 +47,9 @@ struct EmuOptions {
   bool realtime = false;
   uint16_t heartbeat_timeout_ms = 250;
 };
+
+// The BRAT's logical joint limits when no brat.json says otherwise (docs/brat.md).
+std::array<proto::JointSpec, 6> brat_default_limits();
 
 class Emulator {
  public:
@@ -59,7 +65,14 @@ class Emulator {
   bool executing() const;  // a command is in flight
   void set_event_sink(std::function<void(const nlohmann::json&)> sink);
 
-  const MegaModel& model() const;
+  // The physics behind the node; each throws std::logic_error for the other robot.
+  const MegaModel& mega_model() const;
+  BratModel& brat_model();  // non-const: truth() is read, accel noise drawn
+  double physics_dt_s() const;
+  // The BRAT only: stands the simulated robot back up, at rest, with every servo at neutral (the
+  // node and the link carry on). Call between commands. std::logic_error for the Mega, whose
+  // suspended robot never needs it.
+  void reset_world(uint64_t seed);
   double sim_time_s() const;
   const EmuOptions& options() const { return options_; }
   // Physics steps taken since construction (for the bench).

@@ -1,7 +1,12 @@
 // gaitlab-emu: the emulated board on a pty, so hostd talks to it exactly as to /dev/ttyACM0.
-//   gaitlab-emu --robot mega --pty PATH [--seed S] [--realtime] [--heartbeat-timeout-ms N]
-//   gaitlab-emu bench --robot mega [--seconds S]
-// Events go to stdout, one JSON object per line (emulator.hpp lists them).
+//   gaitlab-emu --robot mega|brat --pty PATH [--seed S] [--realtime] [--heartbeat-timeout-ms N]
+//               [--truth FILE]
+//   gaitlab-emu --robot brat --ssc32-pty PATH --i2c-socket PATH [--wiring brat.json] [--truth FILE]
+//   gaitlab-emu bench --robot mega|brat [--seconds S]
+// The first form runs the node in-process; the second emulates the BRAT's devices (the SSC-32 on a
+// pty, the MPU6050 on the I2C socket) for the real brat-node (docs/brat.md). Events go to stdout,
+// one JSON object per line (emulator.hpp lists them); --truth appends the BRAT's ground truth
+// (docs/brat.md) to FILE, one line per finished command (or every 20 ms of the device rig).
 #include <poll.h>
 
 #include <CLI/CLI.hpp>
@@ -12,7 +17,12 @@
 #include <string>
 #include <vector>
 
+#include <fstream>
+
 #include "common/frame.hpp"
+#include "firmware/pi/brat_config.hpp"
+#include "sim/devices/i2c_socket_server.hpp"
+#include "sim/emu/brat_rig.hpp"
 #include "sim/emu/emulator.hpp"
 #include "sim/emu/pty_port.hpp"
 
@@ -25,9 +35,33 @@ namespace proto = gaitlab::proto;
 using gaitlab::sim::print_event;
 using gaitlab::sim::wall_now_s;
 
-int run_pty(const EmuOptions& options, const std::string& link_path) {
+// Ground truth as JSON lines, each flushed before the bytes that follow it reach the host: a host
+// that reads the file after a SAMPLE sees the truth of that sample.
+class TruthLog {
+ public:
+  explicit TruthLog(const std::string& path) {
+    if (path.empty()) return;
+    out_.open(path, std::ios::app);
+    if (!out_) throw std::runtime_error("--truth " + path + ": cannot be opened for appending");
+  }
+  bool enabled() const { return out_.is_open(); }
+  void write(const nlohmann::json& line) {
+    if (!out_.is_open()) return;
+    out_ << line.dump() << '\n' << std::flush;
+  }
+
+ private:
+  std::ofstream out_;
+};
+
+int run_pty(const EmuOptions& options, const std::string& link_path, const std::string& truth_path) {
   Emulator emu(options);  // may throw invalid_argument before anything is created
   emu.set_event_sink(print_event);
+  TruthLog truth(truth_path);
+  if (truth.enabled() && options.robot != "brat") {
+    throw std::invalid_argument("--truth: only the brat has a ground-truth stream");
+  }
+  uint64_t truth_steps = emu.physics_steps();
 
   std::optional<gaitlab::sim::PtyPort> port;
   try {
@@ -54,6 +88,10 @@ int run_pty(const EmuOptions& options, const std::string& link_path) {
     const double now_s = wall_now_s();
     emu.advance(now_s - last_s);
     last_s = now_s;
+    if (truth.enabled() && !emu.executing() && emu.physics_steps() != truth_steps) {
+      truth_steps = emu.physics_steps();
+      truth.write(gaitlab::sim::truth_json(emu.brat_model().truth()));
+    }
 
     uint8_t out[512];
     for (size_t n; (n = emu.take_for_host(out, sizeof out)) > 0;) port->write(out, n);
@@ -65,6 +103,66 @@ int run_pty(const EmuOptions& options, const std::string& link_path) {
   return 0;
 }
 
+// The wiring the rig undoes: brat.json's channel map (brat-node's default when no file is named).
+std::array<gaitlab::sim::ServoWiring, 6> load_wiring(const std::string& path) {
+  gaitlab::pi::BratConfig config;
+  try {
+    config = path.empty() ? gaitlab::pi::default_brat_config() : gaitlab::pi::load_brat_config(path);
+  } catch (const gaitlab::pi::ConfigError& e) {
+    throw std::invalid_argument(std::string("--wiring: ") + e.what());
+  }
+  std::array<gaitlab::sim::ServoWiring, 6> wiring{};
+  for (size_t j = 0; j < wiring.size(); ++j) {
+    wiring[j] = {config.joints[j].channel, config.joints[j].offset_us, config.joints[j].direction};
+  }
+  return wiring;
+}
+
+int run_brat_devices(const EmuOptions& options, const std::string& ssc32_path, const std::string& i2c_path,
+                     const std::string& wiring_path, const std::string& truth_path) {
+  gaitlab::sim::BratRig rig(load_wiring(wiring_path), options.seed);
+  TruthLog truth(truth_path);
+  std::optional<gaitlab::sim::PtyPort> port;
+  std::optional<gaitlab::sim::I2cSocketServer> i2c;
+  try {
+    port.emplace(ssc32_path);
+    i2c.emplace(i2c_path);
+  } catch (const std::runtime_error& e) {
+    std::cerr << "gaitlab-emu: " << e.what() << '\n';
+    return 1;
+  }
+  i2c->attach(gaitlab::sim::Mpu6050Registers::kAddress, rig.mpu6050());
+  gaitlab::sim::SignalPipe signals;
+  print_event({{"event", "listening"}, {"ssc32_pty", port->slave_name()}, {"ssc32_path", ssc32_path},
+               {"i2c_socket", i2c_path}, {"robot", "brat"}, {"seed", options.seed}, {"sim_time_s", rig.sim_time_s()}});
+
+  constexpr double kTruthPeriodS = 0.02;
+  double last_s = wall_now_s();
+  double last_truth_s = -kTruthPeriodS;
+  int exit_signal = 0;
+  while (exit_signal == 0) {
+    std::vector<pollfd> fds = {{port->master_fd(), POLLIN, 0}, {signals.fd(), POLLIN, 0}};
+    for (int fd : i2c->fds()) fds.push_back({fd, POLLIN, 0});
+    poll(fds.data(), fds.size(), 1);
+    if (fds[1].revents & POLLIN) exit_signal = signals.take();
+    uint8_t buf[512];
+    for (size_t n; (n = port->read(buf, sizeof buf)) > 0;) rig.receive_ssc32(buf, n);
+    const double now_s = wall_now_s();
+    rig.advance(now_s - last_s);
+    last_s = now_s;
+    i2c->poll();
+    if (truth.enabled() && rig.sim_time_s() - last_truth_s >= kTruthPeriodS) {
+      last_truth_s = rig.sim_time_s();
+      truth.write(gaitlab::sim::truth_json(rig.truth()));
+    }
+    const std::vector<uint8_t> out = rig.take_ssc32_output();
+    if (!out.empty()) port->write(out.data(), out.size());
+    port->flush();
+  }
+  print_event({{"event", "exit"}, {"signal", gaitlab::sim::SignalPipe::name(exit_signal)},
+               {"sim_time_s", rig.sim_time_s()}});
+  return 0;
+}
 
 int run_bench(const EmuOptions& options, double seconds) {
   Emulator emu(options);
@@ -74,16 +172,25 @@ int run_bench(const EmuOptions& options, double seconds) {
   std::mt19937 rng(static_cast<uint32_t>(options.seed));
   std::uniform_int_distribution<int> joint(0, gaitlab::sim::MegaModel::kJoints - 1);
   std::uniform_int_distribution<int> sign(0, 1);
+  std::uniform_int_distribution<int> pulse(1300, 1700);
+  const bool brat = options.robot == "brat";
   uint8_t sink[4096];
   const uint64_t steps0 = emu.physics_steps();
   const double t0 = wall_now_s();
   double elapsed = 0.0;
   while (elapsed < seconds) {
-    // One of the seed's 12 actions: a single motor, 10 steps either way.
     proto::JointCommand cmd{};
-    cmd.mode = proto::CommandMode::RelativeSteps;
     cmd.count = gaitlab::sim::MegaModel::kJoints;
-    cmd.targets[joint(rng)] = static_cast<int16_t>(sign(rng) ? 10 : -10);
+    if (brat) {
+      // A brat-walk action: six absolute pulses over 100 ms.
+      cmd.mode = proto::CommandMode::AbsoluteMicros;
+      cmd.duration_ms = 100;
+      for (int j = 0; j < cmd.count; ++j) cmd.targets[j] = static_cast<int16_t>(pulse(rng));
+    } else {
+      // One of the seed's 12 actions: a single motor, 10 steps either way.
+      cmd.mode = proto::CommandMode::RelativeSteps;
+      cmd.targets[joint(rng)] = static_cast<int16_t>(sign(rng) ? 10 : -10);
+    }
     gaitlab::sim::send_host_frame(emu, cmd, writer);
     emu.advance(0.0);
     while (emu.take_for_host(sink, sizeof sink) > 0) {
@@ -93,7 +200,7 @@ int run_bench(const EmuOptions& options, double seconds) {
     elapsed = wall_now_s() - t0;
   }
   const double steps = static_cast<double>(emu.physics_steps() - steps0);
-  const double dt = emu.model().dt();
+  const double dt = emu.physics_dt_s();
   nlohmann::json out = {{"bench", "emu"},
                         {"robot", options.robot},
                         {"physics_dt_s", dt},
@@ -109,8 +216,16 @@ int main(int argc, char** argv) {
   CLI::App app{"gaitlab-emu: an emulated gaitlab board on a pty"};
   EmuOptions options;
   std::string pty_path;
-  app.add_option("--robot", options.robot, "robot model (mega)");
-  app.add_option("--pty", pty_path, "symlink to create for the pty's slave side");
+  std::string truth_path;
+  std::string ssc32_path;
+  std::string i2c_path;
+  std::string wiring_path;
+  app.add_option("--robot", options.robot, "robot model (mega, brat)");
+  app.add_option("--pty", pty_path, "symlink to create for the pty's slave side (the node in-process)");
+  app.add_option("--ssc32-pty", ssc32_path, "brat devices: symlink for the emulated SSC-32's pty");
+  app.add_option("--i2c-socket", i2c_path, "brat devices: unix socket serving the emulated MPU6050");
+  app.add_option("--wiring", wiring_path, "brat devices: brat.json whose channel map to undo (default: built in)");
+  app.add_option("--truth", truth_path, "brat: append ground truth (JSON lines) to this file");
   app.add_option("--seed", options.seed, "seed of the sensor noise");
   app.add_flag("--realtime", options.realtime, "physics follows the wall clock (default: lockstep)");
   app.add_option("--heartbeat-timeout-ms", options.heartbeat_timeout_ms, "node watchdog timeout")
@@ -119,20 +234,33 @@ int main(int argc, char** argv) {
   EmuOptions bench_options;
   double bench_seconds = 3.0;
   CLI::App* bench = app.add_subcommand("bench", "measure simulation speed with commands flowing");
-  bench->add_option("--robot", bench_options.robot, "robot model (mega)");
+  bench->add_option("--robot", bench_options.robot, "robot model (mega, brat)");
   bench->add_option("--seconds", bench_seconds, "wall seconds to run")->check(CLI::PositiveNumber);
 
   CLI11_PARSE(app, argc, argv);
 
   try {
-    if (*bench) return run_bench(bench_options, bench_seconds);
+    if (*bench) {
+      Emulator check(bench_options);  // names an unknown robot before the bench starts
+      return run_bench(bench_options, bench_seconds);
+    }
+    if (!ssc32_path.empty() || !i2c_path.empty()) {
+      if (options.robot != "brat" || ssc32_path.empty() || i2c_path.empty() || !pty_path.empty()) {
+        std::cerr << "gaitlab-emu: --ssc32-pty and --i2c-socket go together, with --robot brat and without --pty\n";
+        return 2;
+      }
+      return run_brat_devices(options, ssc32_path, i2c_path, wiring_path, truth_path);
+    }
     if (pty_path.empty()) {
-      std::cerr << "gaitlab-emu: --pty PATH is required (see --help)\n";
+      std::cerr << "gaitlab-emu: --pty PATH (or, for the brat, --ssc32-pty and --i2c-socket) is required (see --help)\n";
       return 2;
     }
-    return run_pty(options, pty_path);
+    return run_pty(options, pty_path, truth_path);
   } catch (const std::invalid_argument& e) {
     std::cerr << "gaitlab-emu: " << e.what() << '\n';
     return 2;
+  } catch (const std::runtime_error& e) {
+    std::cerr << "gaitlab-emu: " << e.what() << '\n';
+    return 1;
   }
 }

@@ -5,21 +5,21 @@
 
 namespace gaitlab::sim {
 
-SimHal::SimHal(MegaModel& model, double settle_s) : model_(model), settle_s_(settle_s) {}
+MegaSimHal::MegaSimHal(MegaModel& model, double settle_s) : model_(model), settle_s_(settle_s) {}
 
-size_t SimHal::serial_read(uint8_t* buf, size_t cap) {
+size_t SimHalBase::serial_read(uint8_t* buf, size_t cap) {
   const size_t n = std::min(cap, from_host_.size());
   std::copy_n(from_host_.begin(), n, buf);
   from_host_.erase(from_host_.begin(), from_host_.begin() + static_cast<std::ptrdiff_t>(n));
   return n;
 }
 
-size_t SimHal::serial_write(const uint8_t* data, size_t len) {
+size_t SimHalBase::serial_write(const uint8_t* data, size_t len) {
   to_host_.insert(to_host_.end(), data, data + len);
   return len;
 }
 
-void SimHal::joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) {
+void MegaSimHal::joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) {
   int16_t t[MegaModel::kJoints];
   int16_t now[MegaModel::kJoints];
   model_.positions(now);
@@ -40,25 +40,25 @@ void SimHal::joints_move(const int16_t* targets, uint8_t count, uint16_t duratio
   settle_left_s_ = settle_s_;
 }
 
-bool SimHal::joints_busy() { return moving_; }
+bool MegaSimHal::joints_busy() { return moving_; }
 
-void SimHal::joints_read(int16_t* positions, uint8_t count) {
+void MegaSimHal::joints_read(int16_t* positions, uint8_t count) {
   int16_t p[MegaModel::kJoints];
   model_.positions(p);
   for (uint8_t i = 0; i < count; ++i) positions[i] = i < MegaModel::kJoints ? p[i] : 0;
 }
 
-void SimHal::joints_stop() {
+void MegaSimHal::joints_stop() {
   model_.release();
   moving_ = false;
 }
 
-bool SimHal::accel_read(int16_t raw[3]) {
+bool MegaSimHal::accel_read(int16_t raw[3]) {
   model_.accel_raw(raw);
   return true;
 }
 
-bool SimHal::apply_config(proto::ConfigKey key, int32_t value) {
+bool MegaSimHal::apply_config(proto::ConfigKey key, int32_t value) {
   switch (key) {
     case proto::ConfigKey::StepRateHz: model_.set_step_rate(value); return true;
     case proto::ConfigKey::HoldCoils: hold_coils_ = value != 0; return true;
@@ -66,20 +66,20 @@ bool SimHal::apply_config(proto::ConfigKey key, int32_t value) {
   }
 }
 
-void SimHal::on_event(node::Event event, uint16_t detail) {
+void SimHalBase::on_event(node::Event event, uint16_t detail) {
   if (on_event_) on_event_(event, detail);
 }
 
-void SimHal::push_from_host(const uint8_t* data, size_t len) { from_host_.insert(from_host_.end(), data, data + len); }
+void SimHalBase::push_from_host(const uint8_t* data, size_t len) { from_host_.insert(from_host_.end(), data, data + len); }
 
-size_t SimHal::take_for_host(uint8_t* out, size_t cap) {
+size_t SimHalBase::take_for_host(uint8_t* out, size_t cap) {
   const size_t n = std::min(cap, to_host_.size());
   std::copy_n(to_host_.begin(), n, out);
   to_host_.erase(to_host_.begin(), to_host_.begin() + static_cast<std::ptrdiff_t>(n));
   return n;
 }
 
-void SimHal::step_physics() {
+void MegaSimHal::step_physics() {
   model_.step();
   now_us_ += static_cast<uint64_t>(model_.dt() * 1e6 + 0.5);
   if (moving_ && !model_.busy()) {
@@ -90,6 +90,26 @@ void SimHal::step_physics() {
       if (!hold_coils_) model_.release();
     }
   }
+}
+
+node::BoardInfo MegaSimHal::board_info() const {
+  node::BoardInfo info{};
+  info.robot = proto::RobotKind::Mega;
+  info.fw_major = 0;
+  info.fw_minor = 1;
+  info.fw_patch = 0;
+  info.reset_cause = 0;  // the emulator has no MCUSR
+  info.sensor = proto::SensorKind::Adxl345;
+  info.accel_lsb_per_g = 256;
+  info.up_axis = 0;  // the ADXL345's +X points up (mega_model.hpp)
+  info.up_sign = 1;
+  info.joint_count = MegaModel::kJoints;
+  for (int i = 0; i < MegaModel::kJoints; ++i) {
+    info.joints[i].kind = proto::JointKind::StepperSteps;
+    info.joints[i].min = MegaModel::kJointLimits[i].min_steps;
+    info.joints[i].max = MegaModel::kJointLimits[i].max_steps;
+  }
+  return info;
 }
 
 }  // namespace gaitlab::sim

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <mutex>
 
+#include "sim/ode_thread.hpp"
+
 namespace gaitlab::sim {
 namespace {
 
@@ -15,16 +17,6 @@ constexpr double kMaxServoSpeedRadS = 20.0;
 constexpr double kLinearDamping = 0.001;
 constexpr double kAngularDamping = 0.05;
 
-void ensure_ode_for_this_thread() {
-  static std::once_flag once;
-  std::call_once(once, [] { dInitODE2(0); });
-  // ODE keeps collider caches per thread; a model created on another thread needs its own.
-  thread_local bool allocated = false;
-  if (!allocated) {
-    dAllocateODEDataForThread(dAllocateMaskAll);
-    allocated = true;
-  }
-}
 
 enum class GeomKind : intptr_t { Ground = 1, Disc = 2, Foot = 3 };
 

@@ -7,6 +7,7 @@
 #include <mutex>
 
 #include "common/splitmix64.hpp"
+#include "sim/ode_thread.hpp"
 
 namespace gaitlab::sim {
 namespace {
@@ -115,15 +116,7 @@ struct WalkerModel::Ode {
   }
 };
 
-void WalkerModel::prepare_thread() {
-  static std::once_flag once;
-  std::call_once(once, [] { dInitODE2(0); });
-  thread_local bool allocated = false;
-  if (!allocated) {
-    dAllocateODEDataForThread(dAllocateMaskAll);
-    allocated = true;
-  }
-}
+void WalkerModel::prepare_thread() { ensure_ode_for_this_thread(); }
 
 WalkerModel::WalkerModel(const WalkerConfig& config) : config_(config), ode_(std::make_unique<Ode>()) {
   prepare_thread();

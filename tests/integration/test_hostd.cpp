@@ -233,7 +233,9 @@ TEST_CASE("bad command lines and configs exit 2 and name the key and the value")
   std::ofstream(dir / "badvalue.json") << R"({"dqn": {"temperature": -3}})";
   std::ofstream(dir / "badkey.json") << R"({"task": {"tilt_treshold": 5}})";
   const std::vector<Case> cases = {
-      {{bin("hostd"), "train", "--robot", "brat"}, {"--robot", "brat"}},
+      {{bin("hostd"), "train", "--robot", "hexapod"}, {"--robot", "hexapod"}},
+      {{bin("hostd"), "train", "--robot", "brat"}, {"dqn", "brat-walk", "neat"}},
+      {{bin("hostd"), "train", "--robot", "mega", "--task", "brat-walk"}, {"brat-walk", "--robot brat"}},
       {{bin("hostd"), "train", "--learner", "ppo"}, {"--learner", "ppo"}},
       {{bin("hostd"), "train", "--config", (dir / "malformed.json").string()}, {"malformed.json", "JSON"}},
       {{bin("hostd"), "train", "--config", (dir / "badvalue.json").string()}, {"dqn.temperature", "-3"}},

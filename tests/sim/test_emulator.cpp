@@ -136,13 +136,13 @@ TEST_CASE("a relative 10-step command moves the joint and returns one sample") {
   Emulator emu(EmuOptions{});
   Host host(emu);
   host.handshake(2);
-  const double before = emu.model().joint_angle_rad(1);
+  const double before = emu.mega_model().joint_angle_rad(1);
   const auto sample = run_command(host, relative(1, 10));
   CHECK_FALSE(emu.executing());
   CHECK(sample.positions[1] == 10);
   CHECK((sample.flags & proto::kSampleMoved) != 0);
   CHECK(sample.accel_raw[0] == Approx(256).margin(15));
-  CHECK(emu.model().joint_angle_rad(1) - before == Approx(10 * 2 * 3.14159265358979 / 2048).margin(0.001));
+  CHECK(emu.mega_model().joint_angle_rad(1) - before == Approx(10 * 2 * 3.14159265358979 / 2048).margin(0.001));
 }
 
 TEST_CASE("a lockstep command longer than the heartbeat timeout completes without a link fault") {
@@ -198,7 +198,7 @@ TEST_CASE("ESTOP and a corrupt frame are reported as events") {
   }
   CHECK(bad_frame);
   CHECK(estop);
-  CHECK_FALSE(emu.model().energised());
+  CHECK_FALSE(emu.mega_model().energised());
 }
 
 TEST_CASE("a duration longer than the rate-limited move spreads the move over it") {
@@ -214,7 +214,7 @@ TEST_CASE("a duration longer than the rate-limited move spreads the move over it
   cmd.duration_ms = 500;
   host.send(cmd);
   constexpr double kFullMoveRad = 50 * 2 * 3.14159265358979 / 2048;
-  const double start = emu.model().joint_angle_rad(2);
+  const double start = emu.mega_model().joint_angle_rad(2);
   auto run_ms = [&](int ms) {
     for (int i = 0; i < ms / 10; ++i) {
       emu.advance(0.01);
@@ -222,13 +222,13 @@ TEST_CASE("a duration longer than the rate-limited move spreads the move over it
     }
   };
   run_ms(250);
-  const double half_way = (emu.model().joint_angle_rad(2) - start) / kFullMoveRad;
+  const double half_way = (emu.mega_model().joint_angle_rad(2) - start) / kFullMoveRad;
   CHECK(half_way > 0.35);
   CHECK(half_way < 0.65);
   CHECK(emu.executing());
   run_ms(350);
   CHECK_FALSE(emu.executing());
-  CHECK(emu.model().joint_angle_rad(2) - start == Approx(kFullMoveRad).margin(0.002));
+  CHECK(emu.mega_model().joint_angle_rad(2) - start == Approx(kFullMoveRad).margin(0.002));
 }
 
 TEST_CASE("in realtime mode physics follows the wall time passed to advance") {

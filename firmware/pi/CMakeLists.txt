@@ -1,0 +1,25 @@
+# brat-node, the Raspberry Pi program (docs/brat.md). Linux + the standard library + nlohmann_json
+# only (it cross-compiles for arm-linux-gnueabihf): no ODE, no Eigen, nothing from sim/ or host/.
+add_library(gaitlab_pi STATIC
+  brat_config.cpp
+  byte_link.cpp
+  tty_baud.cpp
+  ssc32_driver.cpp
+  fake_ssc32.cpp
+  i2c_bus.cpp
+  mpu6050.cpp
+  brat_hal.cpp
+  host_link.cpp
+  cli_options.cpp
+  self_test.cpp)
+target_link_libraries(gaitlab_pi PUBLIC gaitlab_node gaitlab_common nlohmann_json::nlohmann_json)
+
+add_executable(brat-node main.cpp)
+target_link_libraries(brat-node PRIVATE gaitlab_pi)
+install(TARGETS brat-node RUNTIME DESTINATION bin)
+install(FILES brat.json DESTINATION share/gaitlab)
+# GCC on 32-bit ARM notes an ABI change of GCC 7.1 for every std::map iterator it passes; the note
+# is about linking against code built before 2017 and says nothing about ours.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(gaitlab_pi PUBLIC -Wno-psabi)
+endif()

@@ -1,0 +1,56 @@
+#include "sim/emu/brat_rig.hpp"
+
+#include <algorithm>
+
+#include "sim/emu/brat_sim_hal.hpp"
+
+namespace gaitlab::sim {
+
+namespace {
+constexpr double kMaxCatchUpS = 0.5;
+constexpr double kRoomTempC = 25.0;
+}  // namespace
+
+BratRig::BratRig(const std::array<ServoWiring, 6>& wiring, uint64_t seed) : wiring_(wiring), model_(BratConfig{}, seed) {
+  // The power-on sample: the MPU6050 measures even before brat-node wakes it (it just does not
+  // update its registers while asleep).
+  mpu_.set_sample(model_.accel_g(), model_.gyro_dps(), kRoomTempC);
+}
+
+void BratRig::receive_ssc32(const uint8_t* data, size_t len) { ssc32_.receive(data, len); }
+
+std::vector<uint8_t> BratRig::take_ssc32_output() { return ssc32_.take_output(); }
+
+double BratRig::logical_pulse_us(int joint) const {
+  const ServoWiring& w = wiring_[static_cast<size_t>(joint)];
+  const double pulse = ssc32_.pulse_us(w.channel);
+  if (pulse <= 0.0) return 0.0;
+  return 1500.0 + w.direction * (pulse - w.offset_us - 1500.0);
+}
+
+void BratRig::step() {
+  const double dt = model_.dt_s();
+  ssc32_.advance(dt);
+  std::array<double, 6> logical{};
+  for (int j = 0; j < 6; ++j) logical[static_cast<size_t>(j)] = logical_pulse_us(j);
+  apply_logical_pulses(model_, logical);
+  model_.step();
+  mpu_.set_sample(model_.accel_g(), model_.gyro_dps(), kRoomTempC);
+}
+
+void BratRig::advance(double wall_elapsed_s) {
+  debt_s_ = std::min(debt_s_ + std::max(0.0, wall_elapsed_s), kMaxCatchUpS);
+  const double dt = model_.dt_s();
+  while (debt_s_ >= dt) {
+    debt_s_ -= dt;
+    step();
+  }
+}
+
+nlohmann::json truth_json(const BratTruth& t) {
+  return {{"sim_time_s", t.sim_time_s}, {"x", t.x},       {"y", t.y},         {"z", t.z},
+          {"roll", t.roll},             {"pitch", t.pitch}, {"yaw", t.yaw},   {"distance", t.distance},
+          {"fallen", t.fallen}};
+}
+
+}  // namespace gaitlab::sim

@@ -1,0 +1,4 @@
+# tests for docs/brat.md parts: the device emulations (sim/devices/)
+gaitlab_add_test(test_devices LABEL unit
+  SOURCES ssc32_emulator_test.cpp mpu6050_registers_test.cpp i2c_socket_test.cpp
+  LIBS gaitlab_sim_devices)

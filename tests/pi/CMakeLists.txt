@@ -1,0 +1,12 @@
+# brat-node's parts (firmware/pi, docs/brat.md) against fakes: a scripted SSC-32 link, a fake I2C
+# bus, in-memory host queues; no hardware, no processes.
+gaitlab_add_test(test_pi LABEL unit
+  SOURCES test_brat_config.cpp test_ssc32_driver.cpp test_mpu6050.cpp test_brat_hal.cpp
+          test_host_link.cpp
+  LIBS gaitlab_pi)
+# The real brat-node binary (--self-test, usage errors and exit codes, a live session against a
+# pty SSC-32, a socket MPU6050 and a TCP host) and the tty backends on ptys.
+gaitlab_add_test(test_pi_binary LABEL integration
+  SOURCES test_brat_node_binary.cpp test_brat_node_live.cpp
+  LIBS gaitlab_pi Threads::Threads util)
+add_dependencies(test_pi_binary brat-node)
