@@ -22,7 +22,9 @@ uint16_t saturate_u16(uint32_t v) { return v > 0xFFFF ? 0xFFFF : static_cast<uin
 
 bool mode_fits(CommandMode mode, JointKind kind) {
   switch (mode) {
-    case CommandMode::RelativeSteps:
+    // Relative offsets are in each joint's own units (steps or us): an all-zero one is how a host
+    // asks any board for a sample without moving it.
+    case CommandMode::RelativeSteps: return true;
     case CommandMode::AbsoluteSteps: return kind == JointKind::StepperSteps;
     case CommandMode::AbsoluteMicros: return kind == JointKind::ServoMicros;
   }

@@ -25,6 +25,9 @@ const ConfigFields<BratWalkConfig>& task_fields() {
           .integer("episode_steps", &C::episode_steps, 1)
           .boolean("observe_joints", &C::observe_joints)
           .boolean("observe_action", &C::observe_action)
+          .boolean("observe_phase", &C::observe_phase)
+          .integer("gait_period_ms", &C::gait_period_ms, 100, 10000)
+          .number("action_range", &C::action_range, [](double x) { return x > 0 && x <= 1; }, "is not in (0, 1]")
           .number("energy_cost", &C::energy_cost, non_negative, "is negative")
           .number("jerk_cost", &C::jerk_cost, non_negative, "is negative")
           .number("fall_penalty", &C::fall_penalty, non_negative, "is negative")
@@ -45,6 +48,9 @@ nlohmann::json to_json(const BratWalkConfig& c) {
           {"episode_steps", c.episode_steps},
           {"observe_joints", c.observe_joints},
           {"observe_action", c.observe_action},
+          {"observe_phase", c.observe_phase},
+          {"gait_period_ms", c.gait_period_ms},
+          {"action_range", c.action_range},
           {"energy_cost", c.energy_cost},
           {"jerk_cost", c.jerk_cost},
           {"fall_penalty", c.fall_penalty},
@@ -65,7 +71,8 @@ BratWalkTask::BratWalkTask(Robot& robot, const BratWalkConfig& config, WalkOracl
                                 std::to_string(caps.joint_count) + " joints");
   }
   joints_.assign(caps.joints, caps.joints + kBratJoints);
-  const int obs = 3 + (config_.observe_joints ? kBratJoints : 0) + (config_.observe_action ? kBratJoints : 0);
+  const int obs = 3 + (config_.observe_joints ? kBratJoints : 0) + (config_.observe_action ? kBratJoints : 0) +
+                  (config_.observe_phase ? 2 : 0);
   spec_ = EnvSpec{"brat-walk", obs, 0, kBratJoints, 0.0};
   prev_action_.assign(kBratJoints, 0.0f);
   prev_delta_rad_.assign(kBratJoints, 0.0);
@@ -74,8 +81,8 @@ BratWalkTask::BratWalkTask(Robot& robot, const BratWalkConfig& config, WalkOracl
 
 int16_t BratWalkTask::action_to_pulse(int joint, float a) const {
   const proto::JointSpec& s = joints_[static_cast<size_t>(joint)];
-  const double u = std::clamp(static_cast<double>(a), -1.0, 1.0);
-  return static_cast<int16_t>(std::lround(s.min + (u + 1.0) * 0.5 * (s.max - s.min)));
+  const double u = std::clamp(static_cast<double>(a), -1.0, 1.0) * config_.action_range;
+  return static_cast<int16_t>(std::lround(0.5 * (s.min + s.max) + u * 0.5 * (s.max - s.min)));
 }
 
 double BratWalkTask::joint_rad(int joint, int16_t pulse) const {
@@ -95,6 +102,11 @@ std::vector<float> BratWalkTask::observe(const RobotSample& s) const {
     }
   }
   if (config_.observe_action) obs.insert(obs.end(), prev_action_.begin(), prev_action_.end());
+  if (config_.observe_phase) {
+    const double phase = 2.0 * std::numbers::pi * steps_ * config_.move_ms / config_.gait_period_ms;
+    obs.push_back(static_cast<float>(std::sin(phase)));
+    obs.push_back(static_cast<float>(std::cos(phase)));
+  }
   return obs;
 }
 
@@ -113,8 +125,9 @@ std::vector<float> BratWalkTask::reset() {
     const int16_t p = std::clamp<int16_t>(kNeutralUs, s.min, s.max);
     cmd.targets[j] = p;
     pulses_[static_cast<size_t>(j)] = p;
-    prev_action_[static_cast<size_t>(j)] =
-        static_cast<float>(2.0 * (p - s.min) / std::max(1, s.max - s.min) - 1.0);
+    // The action that asks for p (the inverse of action_to_pulse).
+    const double half = 0.5 * std::max(1, s.max - s.min) * config_.action_range;
+    prev_action_[static_cast<size_t>(j)] = static_cast<float>((p - 0.5 * (s.min + s.max)) / half);
   }
   const RobotSample sample = robot_.command(cmd);
   std::fill(prev_delta_rad_.begin(), prev_delta_rad_.end(), 0.0);

@@ -1,8 +1,10 @@
 #pragma once
 // Task `brat-walk` (seed 004): the BRAT learns a gait. Observations are the three accelerations in g
-// (the seed's inputs), optionally the six joint positions and the previous action, each scaled to
-// about [-1, 1]. An action is six joint angles, each component in [-1, 1] spanning the joint's
-// limits from CAPABILITIES, reached over move_ms. The episode starts from the standing pose.
+// (the seed's inputs), optionally the six joint positions, the previous action and a gait clock
+// (sin, cos), each scaled to about [-1, 1]. An action is six joint angles, each component in
+// [-1, 1] spanning action_range of the joint's limits (from CAPABILITIES) around their centre,
+// reached over move_ms: the full +-54 degrees of every joint at once mostly throws the robot over,
+// which teaches a learner nothing but to stand still. The episode starts from the standing pose.
 //
 // Reward, in simulation (an oracle knows the ground truth, docs/brat.md):
 //   per step  Δdistance (m, forward)  -  energy_cost · Σ|Δθ| (rad)  -  jerk_cost · Σ|Δθ - Δθ_prev| (rad)
@@ -29,6 +31,9 @@ struct BratWalkConfig {
   int episode_steps = 60;        // 60 moves of 200 ms: 12 s
   bool observe_joints = false;   // append the six joint positions
   bool observe_action = false;   // append the previous action
+  bool observe_phase = false;    // append sin and cos of a gait clock (period gait_period_ms)
+  int gait_period_ms = 1200;     // observe_phase: one gait cycle
+  double action_range = 0.2;     // fraction of each joint's half-range an action may use around its centre
   double energy_cost = 0.002;    // per radian of joint travel
   double jerk_cost = 0.002;      // per radian of change in joint velocity between moves
   double fall_penalty = 1.0;     // fitness units (m)

@@ -5,3 +5,10 @@ gaitlab_add_test(test_hostd LABEL integration
 target_include_directories(test_hostd PRIVATE ${PROJECT_SOURCE_DIR})
 # The programs under test must be built first.
 add_dependencies(test_hostd hostd gaitlab-emu)
+
+# brat-node against gaitlab-emu's emulated SSC-32 and MPU6050, hostd against brat-node over TCP.
+gaitlab_add_test(test_brat_rig LABEL integration
+  SOURCES test_brat_rig.cpp
+  LIBS nlohmann_json::nlohmann_json Threads::Threads)
+target_include_directories(test_brat_rig PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(test_brat_rig hostd gaitlab-emu brat-node)

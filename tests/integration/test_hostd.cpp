@@ -375,3 +375,36 @@ TEST_CASE("hostd bench neat-xor and walker-steps print one JSON object each") {
   CHECK(w["steps_per_s_single"].get<double>() > 0);
   CHECK(w["steps_per_s_all"].get<double>() > 0);
 }
+
+TEST_CASE("neat trains brat-walk on the emulated BRAT and a second run starts from its population") {
+  const fs::path root = fresh_dir("brat");
+  std::ofstream(root / "small.json") << R"({"neat": {"population_size": 6}, "task": {"episode_steps": 5}})";
+  ChildProcess sim({bin("hostd"), "train", "--robot", "brat", "--learner", "neat", "--generations", "2", "--config",
+                    (root / "small.json").string(), "--quiet", "--run-dir", (root / "sim").string()});
+  REQUIRE(sim.wait_exit(120s) == 0);
+  const auto sim_run = run_dir_in(root / "sim");
+  REQUIRE(sim_run);
+  CHECK_THAT(sim_run->filename().string(), Catch::StartsWith("brat-walk__neat__1__"));
+  const auto log = read_jsonl(*sim_run / "log.jsonl");
+  REQUIRE(log.size() == 2);
+  CHECK(log[0]["rollouts"] == 6);
+  const auto policy = nlohmann::json::parse(std::ifstream(*sim_run / "policy.json"));
+  CHECK(policy["learner"] == "neat");
+
+  // --init-from carries the population on; the generation budget counts from where it stopped.
+  ChildProcess next({bin("hostd"), "train", "--robot", "brat", "--learner", "neat", "--generations", "1", "--init-from",
+                     sim_run->string(), "--config", (root / "small.json").string(), "--quiet", "--run-dir",
+                     (root / "next").string()});
+  REQUIRE(next.wait_exit(120s) == 0);
+  const auto next_run = run_dir_in(root / "next");
+  REQUIRE(next_run);
+  const auto next_log = read_jsonl(*next_run / "log.jsonl");
+  REQUIRE(next_log.size() == 1);
+  CHECK(next_log[0]["generation"] == 3);
+
+  ChildProcess wrong({bin("hostd"), "train", "--robot", "brat", "--learner", "ars", "--init-from", sim_run->string(),
+                      "--run-dir", (root / "wrong").string()});
+  REQUIRE(wrong.wait_exit(20s) == 2);
+  CHECK_THAT(wrong.err(), Catch::Contains("--init-from"));
+  fs::remove_all(root);
+}

@@ -523,10 +523,28 @@ TEST_CASE("commands that do not fit the board are refused with the reason", "[no
 
   Bench s(servo_board());
   s.handshake();
-  s.host.send(relative({1, 1, 1, 1, 1, 1}));
+  s.host.send(command(proto::CommandMode::AbsoluteSteps, {1500, 1500, 1500, 1500, 1500, 1500}));
   s.node.poll();
   CHECK(s.host.take_one<proto::Nack>().status == Status::BadMode);
   CHECK(s.hal.move_calls == 0);
+}
+
+TEST_CASE("relative offsets on a servo board move in microseconds, and zero offsets only sample", "[node]") {
+  Bench s(servo_board());
+  for (size_t i = 0; i < 6; ++i) s.hal.set_position(i, 1500);
+  s.handshake();
+  s.host.send(relative({0, 0, 0, 0, 0, 0}));
+  s.run_ms(1, true);
+  s.run_until([&] { return s.node.state() == NodeState::Ready; }, 3000);
+  const auto still = s.host.take_one<proto::SensorSample>();
+  CHECK(still.positions[0] == 1500);
+  CHECK((still.flags & proto::kSampleMoved) == 0);
+  s.host.send(relative({100, 0, 0, 0, 0, -50}));
+  s.run_ms(1, true);
+  s.run_until([&] { return s.node.state() == NodeState::Ready; }, 3000);
+  const auto moved = s.host.take_one<proto::SensorSample>();
+  CHECK(moved.positions[0] == 1600);
+  CHECK(moved.positions[5] == 1450);
 }
 
 TEST_CASE("micros wrap-around near 2^32 does not fire the watchdog early", "[node]") {

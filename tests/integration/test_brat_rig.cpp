@@ -1,0 +1,155 @@
+// The real brat-node binary against the emulated BRAT devices (gaitlab-emu --ssc32-pty / --i2c-socket),
+// and hostd against brat-node over TCP: the Pi's whole path, with nothing but the servos, the
+// controller and the sensor simulated.
+#include <catch2/catch.hpp>
+
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+
+#include "tests/integration/child_process.hpp"
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using gaitlab::test::ChildProcess;
+
+namespace {
+
+std::string bin(const std::string& name) { return std::string(GAITLAB_BIN_DIR) + "/" + name; }
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("gaitlab-rig-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// A TCP port nothing listens on right now (the kernel picks it; brat-node binds it a moment later).
+int free_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+  socklen_t len = sizeof a;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+nlohmann::json last_truth(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  return last.empty() ? nlohmann::json() : nlohmann::json::parse(last);
+}
+
+// An ARS policy for brat-walk (3 accelerations in, 6 joint angles out) with every weight w: 0 holds
+// the standing pose, which any correct path must keep standing.
+void write_standing_policy(const fs::path& path) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 6; ++r) rows.push_back(std::vector<double>(3, 0.0));
+  std::ofstream(path) << nlohmann::json{{"learner", "ars"},       {"version", "V2-t"},
+                                        {"obs_dim", 3},           {"action_dim", 6},
+                                        {"weights", rows},        {"obs_mean", {0.0, 0.0, 1.0}},
+                                        {"obs_std", {1.0, 1.0, 1.0}}}
+                             .dump();
+}
+
+// Polls until pred holds; false at the deadline.
+template <typename Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(20ms);  // polling interval of a condition with a deadline
+  }
+  return pred();
+}
+
+}  // namespace
+
+TEST_CASE("brat-node drives the emulated SSC-32 and MPU6050 and hostd probes it, replays a policy and sees link loss hold the pose") {
+  const fs::path dir = fresh_dir("path");
+  const fs::path ssc32 = dir / "ssc32";
+  const fs::path i2c = dir / "i2c.sock";
+  const fs::path truth = dir / "truth.jsonl";
+  ChildProcess emu({bin("gaitlab-emu"), "--robot", "brat", "--ssc32-pty", ssc32.string(), "--i2c-socket",
+                    i2c.string(), "--truth", truth.string(), "--seed", "3"});
+  REQUIRE(emu.wait_stdout_contains("\"listening\"", 20s));
+
+  const int port = free_port();
+  const std::string url = "tcp://127.0.0.1:" + std::to_string(port);
+  ChildProcess node({bin("brat-node"), "--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen",
+                     "tcp://127.0.0.1:" + std::to_string(port)});
+
+  // Handshake and one sample: the emulated MPU6050 reads about +1 g on Z standing level.
+  nlohmann::json probe;
+  REQUIRE(eventually(
+      [&] {
+        ChildProcess p({bin("hostd"), "probe", "--port", url, "--json", "--timeout-ms", "2000"});
+        if (p.wait_exit(20s) != 0) return false;
+        probe = nlohmann::json::parse(p.out());
+        return true;
+      },
+      20s));
+  INFO(probe.dump());
+  CHECK(probe["capabilities"]["robot"] == "brat");
+  CHECK(probe["capabilities"]["sensor"] == "mpu6050");
+  CHECK(probe["capabilities"]["joint_count"] == 6);
+  CHECK(probe["capabilities"]["joints"][0]["kind"] == "servo_us");
+  CHECK(probe["sample"]["accel_g"][2].get<double>() == Approx(1.0).margin(0.1));
+  CHECK(std::abs(probe["sample"]["accel_g"][0].get<double>()) < 0.1);
+
+  // The same standing policy, through brat-node and in-process: both stand, neither walks or falls.
+  const fs::path policy = dir / "policy.json";
+  write_standing_policy(policy);
+  ChildProcess real({bin("hostd"), "eval", "--policy", policy.string(), "--task", "brat-walk", "--port", url,
+                     "--truth", truth.string(), "--episodes", "1"});
+  REQUIRE(real.wait_exit(120s) == 0);
+  const auto via_node = nlohmann::json::parse(real.out());
+  ChildProcess sim({bin("hostd"), "eval", "--policy", policy.string(), "--task", "brat-walk", "--episodes", "1"});
+  REQUIRE(sim.wait_exit(120s) == 0);
+  const auto in_process = nlohmann::json::parse(sim.out());
+  INFO(via_node.dump() << "\n" << in_process.dump());
+  CHECK(via_node["falls"] == 0);
+  CHECK(in_process["falls"] == 0);
+  CHECK(via_node["steps"] == in_process["steps"]);
+  CHECK(std::abs(via_node["distance_m"][0].get<double>()) < 0.02);
+  CHECK(std::abs(in_process["distance_m"][0].get<double>()) < 0.02);
+  CHECK(via_node["mean_return"].get<double>() == Approx(in_process["mean_return"].get<double>()).margin(0.02));
+
+  // hostd has gone: brat-node's watchdog fires and the servos hold the pose (the robot stays up).
+  REQUIRE(eventually([&] { return node.err().find("link timeout") != std::string::npos; }, 10s));
+  const double sim_t = last_truth(truth).value("sim_time_s", 0.0);
+  REQUIRE(eventually([&] { return last_truth(truth).value("sim_time_s", 0.0) > sim_t + 1.0; }, 20s));
+  const auto after = last_truth(truth);
+  CHECK_FALSE(after["fallen"].get<bool>());
+  CHECK(after["z"].get<double>() > 0.12);
+
+  // The controller goes silent (the emulator is stopped): the next command is FAULT ControllerSilent.
+  emu.signal(SIGSTOP);
+  ChildProcess during({bin("hostd"), "probe", "--port", url, "--json", "--timeout-ms", "3000"});
+  during.wait_exit(30s);
+  CHECK(eventually([&] { return node.err().find("ControllerSilent") != std::string::npos ||
+                                node.err().find("controller_silent") != std::string::npos; },
+                   10s));
+  emu.signal(SIGCONT);
+  CHECK_FALSE(node.wait_exit(0ms).has_value());  // a silent controller is a fault, not a crash
+
+  node.signal(SIGTERM);
+  CHECK(node.wait_exit(10s) == 0);
+  emu.signal(SIGTERM);
+  CHECK(emu.wait_exit(10s) == 0);
+  fs::remove_all(dir);
+}
