@@ -132,6 +132,7 @@ std::vector<float> BratWalkTask::reset() {
   const RobotSample sample = robot_.command(cmd);
   std::fill(prev_delta_rad_.begin(), prev_delta_rad_.end(), 0.0);
   last_distance_ = oracle_ ? oracle_->truth().distance : 0.0;
+  start_distance_ = last_distance_;  // a truth file counts from the rig's start, not this episode's
   distance_ = 0.0;
   steps_ = 0;
   ++episode_;
@@ -171,7 +172,7 @@ StepResult BratWalkTask::step(const std::vector<float>& action) {
     const WalkTruth t = oracle_->truth();
     r.reward = t.distance - last_distance_;
     last_distance_ = t.distance;
-    distance_ = t.distance;
+    distance_ = t.distance - start_distance_;
     r.fell = t.fallen;
   } else {
     r.fell = tilt_deg(sample, kUpAxis) > config_.tilt_fall_deg;

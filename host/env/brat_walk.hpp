@@ -98,6 +98,7 @@ class BratWalkTask : public Env {
   std::vector<double> prev_delta_rad_;
   std::vector<int16_t> pulses_;
   double last_distance_ = 0.0;
+  double start_distance_ = 0.0;
   double distance_ = 0.0;
   int steps_ = 0;
   int episode_ = 0;
