@@ -16,6 +16,9 @@ constexpr int kBratJoints = 6;
 constexpr int kUpAxis = 2;  // the MPU6050 is mounted level with +Z up (docs/brat.md)
 constexpr int16_t kNeutralUs = 1500;
 
+// docs/brat.md: 1500 us = 0 rad, +-1000 us = +-90 degrees, the same for every HS-645.
+double pulse_rad(int16_t pulse_us) { return (pulse_us - kNeutralUs) * (std::numbers::pi / 2.0) / 1000.0; }
+
 const ConfigFields<BratWalkConfig>& task_fields() {
   using C = BratWalkConfig;
   using namespace config_range;
@@ -83,11 +86,6 @@ int16_t BratWalkTask::action_to_pulse(int joint, float a) const {
   const proto::JointSpec& s = joints_[static_cast<size_t>(joint)];
   const double u = std::clamp(static_cast<double>(a), -1.0, 1.0) * config_.action_range;
   return static_cast<int16_t>(std::lround(0.5 * (s.min + s.max) + u * 0.5 * (s.max - s.min)));
-}
-
-double BratWalkTask::joint_rad(int joint, int16_t pulse) const {
-  (void)joint;
-  return (pulse - kNeutralUs) * (std::numbers::pi / 2.0) / 1000.0;
 }
 
 std::vector<float> BratWalkTask::observe(const RobotSample& s) const {
@@ -158,7 +156,7 @@ StepResult BratWalkTask::step(const std::vector<float>& action) {
     }
     const int16_t p = action_to_pulse(j, action[k]);
     cmd.targets[j] = p;
-    const double delta = joint_rad(j, p) - joint_rad(j, pulses_[k]);
+    const double delta = pulse_rad(p) - pulse_rad(pulses_[k]);
     energy += std::abs(delta);
     jerk += std::abs(delta - prev_delta_rad_[k]);
     prev_delta_rad_[k] = delta;

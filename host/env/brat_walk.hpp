@@ -85,7 +85,6 @@ class BratWalkTask : public Env {
 
  private:
   std::vector<float> observe(const RobotSample& s) const;
-  double joint_rad(int joint, int16_t pulse) const;
 
   Robot& robot_;
   BratWalkConfig config_;

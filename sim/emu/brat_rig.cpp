@@ -1,6 +1,9 @@
 #include "sim/emu/brat_rig.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "sim/emu/brat_sim_hal.hpp"
 
@@ -11,7 +14,9 @@ constexpr double kMaxCatchUpS = 0.5;
 constexpr double kRoomTempC = 25.0;
 }  // namespace
 
-BratRig::BratRig(const std::array<ServoWiring, 6>& wiring, uint64_t seed) : wiring_(wiring), model_(BratConfig{}, seed) {
+BratRig::BratRig(std::vector<pi::JointConfig> wiring, uint64_t seed)
+    : wiring_(std::move(wiring)), model_(BratConfig{}, seed) {
+  if (wiring_.size() != 6) throw std::invalid_argument("brat rig: wiring has " + std::to_string(wiring_.size()) + " joints, not 6");
   // The power-on sample: the MPU6050 measures even before brat-node wakes it (it just does not
   // update its registers while asleep).
   mpu_.set_sample(model_.accel_g(), model_.gyro_dps(), kRoomTempC);
@@ -22,10 +27,11 @@ void BratRig::receive_ssc32(const uint8_t* data, size_t len) { ssc32_.receive(da
 std::vector<uint8_t> BratRig::take_ssc32_output() { return ssc32_.take_output(); }
 
 double BratRig::logical_pulse_us(int joint) const {
-  const ServoWiring& w = wiring_[static_cast<size_t>(joint)];
+  const pi::JointConfig& w = wiring_[static_cast<size_t>(joint)];
   const double pulse = ssc32_.pulse_us(w.channel);
   if (pulse <= 0.0) return 0.0;
-  return 1500.0 + w.direction * (pulse - w.offset_us - 1500.0);
+  // brat-node's own inverse; 1 us of rounding is 0.09 degrees.
+  return pi::pulse_to_logical(w, static_cast<int>(std::lround(pulse)));
 }
 
 void BratRig::step() {

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "firmware/pi/brat_config.hpp"
 #include "sim/brat/brat_model.hpp"
 #include "sim/devices/mpu6050_registers.hpp"
 #include "sim/devices/ssc32_emulator.hpp"
@@ -20,15 +21,10 @@ namespace gaitlab::sim {
 // docs/brat.md "Ground truth" as one JSON object (the --truth stream, and hostd's simulated tasks).
 nlohmann::json truth_json(const BratTruth& t);
 
-struct ServoWiring {
-  int channel = 0;
-  int offset_us = 0;
-  int direction = 1;  // +1 or -1
-};
-
 class BratRig {
  public:
-  BratRig(const std::array<ServoWiring, 6>& wiring, uint64_t seed);
+  // wiring: brat.json's joints in protocol order (pi::default_brat_config() or a loaded file).
+  BratRig(std::vector<pi::JointConfig> wiring, uint64_t seed);
 
   // SSC-32 bytes from brat-node, and its replies.
   void receive_ssc32(const uint8_t* data, size_t len);
@@ -47,7 +43,7 @@ class BratRig {
  private:
   void step();
 
-  std::array<ServoWiring, 6> wiring_;
+  std::vector<pi::JointConfig> wiring_;
   BratModel model_;
   Ssc32Emulator ssc32_;
   Mpu6050Registers mpu_;

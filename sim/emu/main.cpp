@@ -104,18 +104,12 @@ int run_pty(const EmuOptions& options, const std::string& link_path, const std::
 }
 
 // The wiring the rig undoes: brat.json's channel map (brat-node's default when no file is named).
-std::array<gaitlab::sim::ServoWiring, 6> load_wiring(const std::string& path) {
-  gaitlab::pi::BratConfig config;
+std::vector<gaitlab::pi::JointConfig> load_wiring(const std::string& path) {
   try {
-    config = path.empty() ? gaitlab::pi::default_brat_config() : gaitlab::pi::load_brat_config(path);
+    return (path.empty() ? gaitlab::pi::default_brat_config() : gaitlab::pi::load_brat_config(path)).joints;
   } catch (const gaitlab::pi::ConfigError& e) {
     throw std::invalid_argument(std::string("--wiring: ") + e.what());
   }
-  std::array<gaitlab::sim::ServoWiring, 6> wiring{};
-  for (size_t j = 0; j < wiring.size(); ++j) {
-    wiring[j] = {config.joints[j].channel, config.joints[j].offset_us, config.joints[j].direction};
-  }
-  return wiring;
 }
 
 int run_brat_devices(const EmuOptions& options, const std::string& ssc32_path, const std::string& i2c_path,
