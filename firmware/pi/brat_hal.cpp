@@ -122,8 +122,13 @@ bool BratHal::joints_busy() {
   const Ssc32Status s = ssc32_.busy(moving);
   note_reply(s);
   // A silent controller keeps the command "running" until service() faults it, so the command
-  // gets its NACK Faulted rather than a sample of stale positions.
-  if (s != Ssc32Status::Ok) return true;
+  // gets its NACK Faulted rather than a sample of stale positions. Every such command is faulted,
+  // not only the first: after the host clears a fault the controller may still be broken, and a
+  // command nobody faults would stay "executing" for ever.
+  if (s != Ssc32Status::Ok) {
+    controller_fault_pending_ = true;
+    return true;
+  }
   moving_ = moving;
   return moving_;
 }
@@ -132,6 +137,9 @@ void BratHal::joints_read(int16_t* positions, uint8_t count) {
   std::vector<int> pulses;
   const Ssc32Status s = ssc32_.read_pulses(channels_, pulses);
   note_reply(s);
+  // The positions below are stale: the host hears why with every command that reads them, as with
+  // a failed Q (an e-stopped node's commands only read).
+  if (s != Ssc32Status::Ok) controller_fault_pending_ = true;
   for (size_t i = 0; i < count; ++i) {
     if (i >= last_positions_.size()) {
       positions[i] = 0;

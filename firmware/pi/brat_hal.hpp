@@ -55,8 +55,9 @@ class BratHal final : public node::Hal {
 
   // --- the main loop's side ---
   // Call after every Node::poll(): raises FAULT ControllerSilent once when the SSC-32 stops
-  // answering (again only after it answered in between), and re-probes the MPU6050 at every session
-  // start, raising FAULT SensorMissing when it is absent.
+  // answering (again only after it answered in between, or for a command that finds it still
+  // broken), and re-probes the MPU6050 at every session start, raising FAULT SensorMissing when it
+  // is absent.
   void service(node::Node& node);
   void set_log_sink(LogSink sink) { log_ = std::move(sink); }
   bool controller_ok() const { return controller_ok_; }

@@ -94,6 +94,9 @@ Ssc32Status Ssc32Driver::busy(bool& moving) {
   uint8_t b = 0;
   if (link_.read(&b, 1, reply_deadline()) != 1) return Ssc32Status::Timeout;
   if (b != kDone && b != kMoving) return Ssc32Status::Malformed;
+  // Q answers one byte: more means the line is noisy, and the '.' may be noise as well.
+  uint8_t extra = 0;
+  if (link_.read(&extra, 1, SteadyClock::now()) != 0) return Ssc32Status::Malformed;
   moving = b == kMoving;
   return Ssc32Status::Ok;
 }

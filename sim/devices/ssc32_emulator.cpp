@@ -30,7 +30,29 @@ std::optional<long> parse_number(const std::string& s, size_t& pos) {
 
 bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
 
+// Line noise tends to read as all-ones bytes; 0xFF is also no valid Q status, QP pulse (2550 us is
+// beyond 2500) or version character.
+constexpr uint8_t kJunk = 0xFF;
+
 }  // namespace
+
+const char* ssc32_reply_fault_name(Ssc32ReplyFault fault) {
+  switch (fault) {
+    case Ssc32ReplyFault::None: return "none";
+    case Ssc32ReplyFault::Garbled: return "garbled";
+    case Ssc32ReplyFault::Short: return "short";
+    case Ssc32ReplyFault::Extra: return "extra";
+  }
+  return "unknown";
+}
+
+std::optional<Ssc32ReplyFault> parse_ssc32_reply_fault(std::string_view name) {
+  for (Ssc32ReplyFault f : {Ssc32ReplyFault::None, Ssc32ReplyFault::Garbled, Ssc32ReplyFault::Short,
+                            Ssc32ReplyFault::Extra}) {
+    if (name == ssc32_reply_fault_name(f)) return f;
+  }
+  return std::nullopt;
+}
 
 Ssc32Emulator::Ssc32Emulator(std::string version) : version_(std::move(version)) {}
 
@@ -83,14 +105,37 @@ double Ssc32Emulator::current(const Channel& c) const {
   return c.from_us + (c.to_us - c.from_us) * (elapsed_s / c.duration_s);
 }
 
+void Ssc32Emulator::reply(std::vector<uint8_t> answer, bool ends_with_cr) {
+  switch (reply_fault_) {
+    case Ssc32ReplyFault::None:
+      break;
+    case Ssc32ReplyFault::Garbled:
+      // Same length, so a reader that only counts bytes is fooled; the CR stays a CR.
+      for (size_t i = 0; i + (ends_with_cr ? 1 : 0) < answer.size(); ++i) {
+        answer[i] = ends_with_cr ? static_cast<uint8_t>(answer[i] | 0x80) : kJunk;
+      }
+      break;
+    case Ssc32ReplyFault::Short:
+      if (!answer.empty()) answer.pop_back();
+      break;
+    case Ssc32ReplyFault::Extra:
+      answer.push_back(kJunk);
+      answer.push_back(0x00);
+      break;
+  }
+  if (reply_fault_ != Ssc32ReplyFault::None) ++replies_faulted_;
+  out_.insert(out_.end(), answer.begin(), answer.end());
+}
+
 void Ssc32Emulator::execute(const std::string& line) {
   bool done = false;
   if (line == "VER") {
-    out_.insert(out_.end(), version_.begin(), version_.end());
-    out_.push_back(kCr);
+    std::vector<uint8_t> text(version_.begin(), version_.end());
+    text.push_back(kCr);
+    reply(std::move(text), true);
     done = true;
   } else if (line == "Q") {
-    out_.push_back(moving() ? '+' : '.');
+    reply({static_cast<uint8_t>(moving() ? '+' : '.')}, false);
     done = true;
   } else if (starts_with(line, "QP")) {
     done = execute_query_pulse(line);
@@ -108,7 +153,7 @@ void Ssc32Emulator::execute(const std::string& line) {
 
 // "QP0QP1QP2" (spaces already gone): one byte per valid channel, in order.
 bool Ssc32Emulator::execute_query_pulse(const std::string& line) {
-  bool any = false;
+  std::vector<uint8_t> answer;
   size_t pos = 0;
   while (pos < line.size()) {
     if (line.compare(pos, 2, "QP") != 0) break;
@@ -116,10 +161,12 @@ bool Ssc32Emulator::execute_query_pulse(const std::string& line) {
     const std::optional<long> ch = parse_number(line, pos);
     if (!ch || *ch >= kChannels) continue;
     const double p = pulse_us(static_cast<int>(*ch));
-    out_.push_back(static_cast<uint8_t>(std::lround(p / 10.0)));
-    any = true;
+    answer.push_back(static_cast<uint8_t>(std::lround(p / 10.0)));
   }
-  return any;
+  if (answer.empty()) return false;
+  // The whole line is one reply: a short answer is one byte fewer than the line asked for.
+  reply(std::move(answer), false);
+  return true;
 }
 
 // "STOP<ch>": the channel holds the pulse it has reached; the group's Q status follows the others.

@@ -5,13 +5,27 @@
 // to a servo is the caller's business (the emulator hands pulses to the BRAT model).
 // Beyond the documented set it accepts `STOP <ch>` (the channel holds where it is). A channel's very
 // first pulse has no previous position, so it is applied at once whatever T or S say.
+// Failure injection: a reply fault makes the controller answer Q, QP and VER wrongly (a noisy or
+// half-broken RS-232 line), so brat-node's FAULT path can be exercised against the real bytes.
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace gaitlab::sim {
+
+// How the controller spoils its answers (moves are still executed: only replies are affected).
+enum class Ssc32ReplyFault : uint8_t {
+  None,     // answers as the manual says
+  Garbled,  // right length, impossible content: Q neither '.' nor '+', QP 0xFF (2550 us), VER not ASCII
+  Short,    // too few bytes: Q nothing, QP one byte fewer than asked, VER without its CR
+  Extra,    // the right answer followed by junk bytes (0xFF, 0x00)
+};
+const char* ssc32_reply_fault_name(Ssc32ReplyFault fault);  // "none", "garbled", "short", "extra"
+std::optional<Ssc32ReplyFault> parse_ssc32_reply_fault(std::string_view name);
 
 class Ssc32Emulator {
  public:
@@ -31,6 +45,12 @@ class Ssc32Emulator {
   // Current pulse of a channel in us (interpolated during a move); 0 if it never had one.
   double pulse_us(int channel) const;
   bool moving() const;  // the last group move has not finished (what Q answers '+' for)
+
+  // Applies to every reply from now on, until set back to None.
+  void set_reply_fault(Ssc32ReplyFault fault) { reply_fault_ = fault; }
+  Ssc32ReplyFault reply_fault() const { return reply_fault_; }
+  // Replies (one per Q, QP line or VER) that went out spoiled.
+  uint64_t replies_faulted() const { return replies_faulted_; }
 
   // Lines executed and lines ignored as unknown, for tests and the emulator's events.
   uint64_t lines_executed() const { return lines_executed_; }
@@ -52,6 +72,8 @@ class Ssc32Emulator {
   bool execute_query_pulse(const std::string& line);
   bool execute_stop(const std::string& line);
   double current(const Channel& c) const;
+  // Queues a reply for the host, spoiled as reply_fault_ says. `ends_with_cr`: VER's text answer.
+  void reply(std::vector<uint8_t> answer, bool ends_with_cr);
 
   std::string version_;
   std::string line_;
@@ -62,6 +84,8 @@ class Ssc32Emulator {
   double group_end_s_ = 0.0;
   uint64_t lines_executed_ = 0;
   uint64_t lines_ignored_ = 0;
+  Ssc32ReplyFault reply_fault_ = Ssc32ReplyFault::None;
+  uint64_t replies_faulted_ = 0;
 };
 
 }  // namespace gaitlab::sim

@@ -30,6 +30,9 @@ class BratRig {
   void receive_ssc32(const uint8_t* data, size_t len);
   std::vector<uint8_t> take_ssc32_output();
   Mpu6050Registers& mpu6050() { return mpu_; }
+  // Failure injection on the SSC-32's replies (Ssc32Emulator::set_reply_fault).
+  void set_ssc32_reply_fault(Ssc32ReplyFault fault) { ssc32_.set_reply_fault(fault); }
+  Ssc32ReplyFault ssc32_reply_fault() const { return ssc32_.reply_fault(); }
 
   // Physics and the controller follow the wall clock: steps floor(elapsed / dt) (a stall of more
   // than 0.5 s is not caught up, so a paused process does not spiral).

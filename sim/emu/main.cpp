@@ -2,12 +2,15 @@
 //   gaitlab-emu --robot mega|brat --pty PATH [--seed S] [--realtime] [--heartbeat-timeout-ms N]
 //               [--truth FILE]
 //   gaitlab-emu --robot brat --ssc32-pty PATH --i2c-socket PATH [--wiring brat.json] [--truth FILE]
+//               [--ssc32-reply-fault none|garbled|short|extra]
 //   gaitlab-emu bench --robot mega|brat [--seconds S]
 // The first form runs the node in-process; the second emulates the BRAT's devices (the SSC-32 on a
 // pty, the MPU6050 on the I2C socket) for the real brat-node (docs/brat.md). Events go to stdout,
 // one JSON object per line (emulator.hpp lists them); --truth appends the BRAT's ground truth
 // (docs/brat.md) to FILE, one line per finished command (or every 20 ms of the device rig).
+// In the device rig SIGUSR1 toggles the SSC-32's reply fault (docs/brat.md, "The SSC-32").
 #include <poll.h>
+#include <signal.h>
 
 #include <CLI/CLI.hpp>
 #include <iostream>
@@ -34,6 +37,25 @@ namespace proto = gaitlab::proto;
 
 using gaitlab::sim::print_event;
 using gaitlab::sim::wall_now_s;
+using gaitlab::sim::Ssc32ReplyFault;
+
+// SIGUSR1s received; only the handler writes it, the device loop compares it with what it applied.
+volatile sig_atomic_t g_reply_fault_toggles = 0;
+void on_reply_fault_toggle(int) { g_reply_fault_toggles = g_reply_fault_toggles + 1; }
+
+void install_reply_fault_toggle() {
+  struct sigaction sa {};
+  sa.sa_handler = on_reply_fault_toggle;
+  sigemptyset(&sa.sa_mask);
+  // SA_RESTART: the signal must not fail a write to stdout or the pty halfway.
+  sa.sa_flags = SA_RESTART;
+  sigaction(SIGUSR1, &sa, nullptr);
+}
+
+void print_reply_fault(Ssc32ReplyFault fault, double sim_time_s) {
+  print_event({{"event", "ssc32_reply_fault"}, {"mode", gaitlab::sim::ssc32_reply_fault_name(fault)},
+               {"sim_time_s", sim_time_s}});
+}
 
 // Ground truth as JSON lines, each flushed before the bytes that follow it reach the host: a host
 // that reads the file after a SAMPLE sees the truth of that sample.
@@ -112,9 +134,13 @@ std::vector<gaitlab::pi::JointConfig> load_wiring(const std::string& path) {
   }
 }
 
+// `toggled_fault`: the fault SIGUSR1 switches on (and off again); `start_with_fault`: it is on from
+// the start.
 int run_brat_devices(const EmuOptions& options, const std::string& ssc32_path, const std::string& i2c_path,
-                     const std::string& wiring_path, const std::string& truth_path) {
+                     const std::string& wiring_path, const std::string& truth_path,
+                     Ssc32ReplyFault toggled_fault, bool start_with_fault) {
   gaitlab::sim::BratRig rig(load_wiring(wiring_path), options.seed);
+  rig.set_ssc32_reply_fault(start_with_fault ? toggled_fault : Ssc32ReplyFault::None);
   TruthLog truth(truth_path);
   std::optional<gaitlab::sim::PtyPort> port;
   std::optional<gaitlab::sim::I2cSocketServer> i2c;
@@ -127,8 +153,12 @@ int run_brat_devices(const EmuOptions& options, const std::string& ssc32_path, c
   }
   i2c->attach(gaitlab::sim::Mpu6050Registers::kAddress, rig.mpu6050());
   gaitlab::sim::SignalPipe signals;
+  // Installed before "listening": whoever waits for that line may signal at once.
+  install_reply_fault_toggle();
+  sig_atomic_t toggles_applied = g_reply_fault_toggles;
   print_event({{"event", "listening"}, {"ssc32_pty", port->slave_name()}, {"ssc32_path", ssc32_path},
-               {"i2c_socket", i2c_path}, {"robot", "brat"}, {"seed", options.seed}, {"sim_time_s", rig.sim_time_s()}});
+               {"i2c_socket", i2c_path}, {"robot", "brat"}, {"seed", options.seed}, {"sim_time_s", rig.sim_time_s()},
+               {"ssc32_reply_fault", gaitlab::sim::ssc32_reply_fault_name(rig.ssc32_reply_fault())}});
 
   constexpr double kTruthPeriodS = 0.02;
   double last_s = wall_now_s();
@@ -139,6 +169,13 @@ int run_brat_devices(const EmuOptions& options, const std::string& ssc32_path, c
     for (int fd : i2c->fds()) fds.push_back({fd, POLLIN, 0});
     poll(fds.data(), fds.size(), 1);
     if (fds[1].revents & POLLIN) exit_signal = signals.take();
+    // Applied before this round's bytes are read: a command sent after the event line is answered
+    // in the new mode.
+    for (const sig_atomic_t toggles = g_reply_fault_toggles; toggles_applied != toggles; ++toggles_applied) {
+      const bool on = rig.ssc32_reply_fault() == Ssc32ReplyFault::None;
+      rig.set_ssc32_reply_fault(on ? toggled_fault : Ssc32ReplyFault::None);
+      print_reply_fault(rig.ssc32_reply_fault(), rig.sim_time_s());
+    }
     uint8_t buf[512];
     for (size_t n; (n = port->read(buf, sizeof buf)) > 0;) rig.receive_ssc32(buf, n);
     const double now_s = wall_now_s();
@@ -214,11 +251,18 @@ int main(int argc, char** argv) {
   std::string ssc32_path;
   std::string i2c_path;
   std::string wiring_path;
+  std::string reply_fault_name;
   app.add_option("--robot", options.robot, "robot model (mega, brat)");
   app.add_option("--pty", pty_path, "symlink to create for the pty's slave side (the node in-process)");
   app.add_option("--ssc32-pty", ssc32_path, "brat devices: symlink for the emulated SSC-32's pty");
   app.add_option("--i2c-socket", i2c_path, "brat devices: unix socket serving the emulated MPU6050");
   app.add_option("--wiring", wiring_path, "brat devices: brat.json whose channel map to undo (default: built in)");
+  app.add_option("--ssc32-reply-fault", reply_fault_name,
+                 "brat devices: the emulated SSC-32 answers Q, QP and VER wrongly from the start: garbled "
+                 "(right length, impossible bytes), short (last byte missing) or extra (junk appended); "
+                 "SIGUSR1 toggles it off and on again (without this flag SIGUSR1 toggles garbled), "
+                 "printing {\"event\":\"ssc32_reply_fault\",\"mode\":...}")
+      ->check(CLI::IsMember({"none", "garbled", "short", "extra"}));
   app.add_option("--truth", truth_path, "brat: append ground truth (JSON lines) to this file");
   app.add_option("--seed", options.seed, "seed of the sensor noise");
   app.add_flag("--realtime", options.realtime, "physics follows the wall clock (default: lockstep)");
@@ -243,7 +287,15 @@ int main(int argc, char** argv) {
         std::cerr << "gaitlab-emu: --ssc32-pty and --i2c-socket go together, with --robot brat and without --pty\n";
         return 2;
       }
-      return run_brat_devices(options, ssc32_path, i2c_path, wiring_path, truth_path);
+      const Ssc32ReplyFault start_fault =
+          gaitlab::sim::parse_ssc32_reply_fault(reply_fault_name).value_or(Ssc32ReplyFault::None);
+      const bool start_with_fault = start_fault != Ssc32ReplyFault::None;
+      return run_brat_devices(options, ssc32_path, i2c_path, wiring_path, truth_path,
+                              start_with_fault ? start_fault : Ssc32ReplyFault::Garbled, start_with_fault);
+    }
+    if (!reply_fault_name.empty()) {
+      std::cerr << "gaitlab-emu: --ssc32-reply-fault needs the brat devices (--ssc32-pty and --i2c-socket)\n";
+      return 2;
     }
     if (pty_path.empty()) {
       std::cerr << "gaitlab-emu: --pty PATH (or, for the brat, --ssc32-pty and --i2c-socket) is required (see --help)\n";

@@ -256,3 +256,89 @@ TEST_CASE("STOP holds a moving channel where it is", "[ssc32]") {
   ssc.advance(0.5);
   CHECK(ssc.pulse_us(4) == Approx(1300.0));
 }
+
+TEST_CASE("reply fault names round-trip and an unknown name is refused", "[ssc32][fault]") {
+  using gaitlab::sim::Ssc32ReplyFault;
+  for (Ssc32ReplyFault f : {Ssc32ReplyFault::None, Ssc32ReplyFault::Garbled, Ssc32ReplyFault::Short,
+                            Ssc32ReplyFault::Extra}) {
+    CHECK(gaitlab::sim::parse_ssc32_reply_fault(gaitlab::sim::ssc32_reply_fault_name(f)) == f);
+  }
+  CHECK_FALSE(gaitlab::sim::parse_ssc32_reply_fault("noisy").has_value());
+  CHECK_FALSE(gaitlab::sim::parse_ssc32_reply_fault("").has_value());
+}
+
+TEST_CASE("garbled replies keep their length but no byte is a valid answer", "[ssc32][fault]") {
+  Ssc32Emulator ssc;
+  send(ssc, "#0 P1500 #1 P2000\r");
+  ssc.set_reply_fault(gaitlab::sim::Ssc32ReplyFault::Garbled);
+
+  send(ssc, "Q\r");
+  std::vector<uint8_t> out = ssc.take_output();
+  REQUIRE(out.size() == 1);
+  CHECK(out[0] != '.');
+  CHECK(out[0] != '+');
+
+  send(ssc, "QP 0 QP 1\r");
+  out = ssc.take_output();
+  REQUIRE(out.size() == 2);
+  for (uint8_t b : out) CHECK((b * 10 < Ssc32Emulator::kMinPulseUs || b * 10 > Ssc32Emulator::kMaxPulseUs));
+
+  send(ssc, "VER\r");
+  out = ssc.take_output();
+  REQUIRE(out.size() == std::string("SSC32-V2.50USB\r").size());
+  CHECK(out.back() == '\r');
+  for (size_t i = 0; i + 1 < out.size(); ++i) CHECK(out[i] > 0x7E);
+  CHECK(ssc.replies_faulted() == 3);
+}
+
+TEST_CASE("short replies lack their last byte", "[ssc32][fault]") {
+  Ssc32Emulator ssc;
+  send(ssc, "#0 P1500 #1 P2000\r");
+  ssc.set_reply_fault(gaitlab::sim::Ssc32ReplyFault::Short);
+  send(ssc, "Q\r");
+  CHECK(ssc.take_output().empty());
+  send(ssc, "QP 0 QP 1\r");
+  const std::vector<uint8_t> out = ssc.take_output();
+  REQUIRE(out.size() == 1);
+  CHECK(out[0] == 150);
+  send(ssc, "VER\r");
+  CHECK(output_text(ssc) == "SSC32-V2.50USB");
+  CHECK(ssc.replies_faulted() == 3);
+}
+
+TEST_CASE("extra replies are the right answer followed by junk", "[ssc32][fault]") {
+  Ssc32Emulator ssc;
+  send(ssc, "#0 P1500\r");
+  ssc.set_reply_fault(gaitlab::sim::Ssc32ReplyFault::Extra);
+  send(ssc, "Q\r");
+  std::vector<uint8_t> out = ssc.take_output();
+  REQUIRE(out.size() == 3);
+  CHECK(out[0] == '.');
+  send(ssc, "QP 0\r");
+  out = ssc.take_output();
+  REQUIRE(out.size() == 3);
+  CHECK(out[0] == 150);
+  send(ssc, "VER\r");
+  CHECK(output_text(ssc).rfind("SSC32-V2.50USB\r", 0) == 0);
+}
+
+TEST_CASE("a reply fault spoils only replies: moves still run and clearing it restores the answers",
+          "[ssc32][fault]") {
+  Ssc32Emulator ssc;
+  ssc.set_reply_fault(gaitlab::sim::Ssc32ReplyFault::Garbled);
+  send(ssc, "#4 P1000\r#4 P2000 T1000\r");
+  ssc.advance(0.5);
+  CHECK(ssc.pulse_us(4) == Approx(1500.0));
+  CHECK(ssc.take_output().empty());  // a move has no answer to spoil
+  CHECK(ssc.replies_faulted() == 0);
+
+  ssc.set_reply_fault(gaitlab::sim::Ssc32ReplyFault::None);
+  CHECK(ssc.reply_fault() == gaitlab::sim::Ssc32ReplyFault::None);
+  send(ssc, "Q\r");
+  CHECK(output_text(ssc) == "+");
+  send(ssc, "QP 4\r");
+  const std::vector<uint8_t> out = ssc.take_output();
+  REQUIRE(out.size() == 1);
+  CHECK(out[0] == 150);
+  CHECK(ssc.replies_faulted() == 0);
+}

@@ -153,3 +153,111 @@ TEST_CASE("brat-node drives the emulated SSC-32 and MPU6050 and hostd probes it,
   CHECK(emu.wait_exit(10s) == 0);
   fs::remove_all(dir);
 }
+
+namespace {
+
+size_t count_of(const std::string& text, const std::string& needle) {
+  size_t n = 0;
+  for (size_t pos = text.find(needle); pos != std::string::npos; pos = text.find(needle, pos + needle.size())) ++n;
+  return n;
+}
+
+// One `hostd probe --json`: its exit code, and the parsed JSON when it succeeded.
+struct ProbeResult {
+  int exit_code = -1;
+  nlohmann::json json;
+  std::string err;
+};
+ProbeResult probe_once(const std::string& url) {
+  ChildProcess p({bin("hostd"), "probe", "--port", url, "--json", "--timeout-ms", "2000"});
+  ProbeResult r;
+  r.exit_code = p.wait_exit(30s).value_or(-1);
+  r.err = p.err();
+  if (r.exit_code == 0) r.json = nlohmann::json::parse(p.out());
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("garbled SSC-32 replies make brat-node raise FAULT controller_silent for a malformed reply, not crash, and recover once they stop") {
+  const fs::path dir = fresh_dir("garbled");
+  const fs::path ssc32 = dir / "ssc32";
+  const fs::path i2c = dir / "i2c.sock";
+  ChildProcess emu({bin("gaitlab-emu"), "--robot", "brat", "--ssc32-pty", ssc32.string(), "--i2c-socket",
+                    i2c.string(), "--seed", "5"});
+  REQUIRE(emu.wait_stdout_contains("\"listening\"", 20s));
+  CHECK(emu.out().find("\"ssc32_reply_fault\":\"none\"") != std::string::npos);
+
+  const int port = free_port();
+  const std::string url = "tcp://127.0.0.1:" + std::to_string(port);
+  ChildProcess node({bin("brat-node"), "--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen", url});
+
+  // A clean controller first: the probe's command completes with a sample.
+  ProbeResult clean;
+  REQUIRE(eventually([&] { return (clean = probe_once(url)).exit_code == 0; }, 30s));
+  CHECK(clean.json["capabilities"]["robot"] == "brat");
+  CHECK(node.err().find("malformed reply") == std::string::npos);
+  // The probe has gone; wait for brat-node's watchdog so that its pose hold (which queries the
+  // controller) happens before the fault, and the next query is the probe's own command.
+  REQUIRE(eventually([&] { return node.err().find("link timeout") != std::string::npos; }, 10s));
+
+  // Garbled on. hostd's session ends with an ESTOP, so brat-node is e-stopped and the probe's command
+  // only reads the joints: its QP gets 0xFF bytes (2550 us) instead of pulses.
+  emu.signal(SIGUSR1);
+  REQUIRE(emu.wait_stdout_contains("{\"event\":\"ssc32_reply_fault\",\"mode\":\"garbled\"", 10s));
+  const ProbeResult during = probe_once(url);
+  INFO("brat-node stderr:\n" << node.err() << "\nhostd probe stderr:\n" << during.err);
+  CHECK(eventually([&] { return node.err().find("ssc32: malformed reply") != std::string::npos; }, 10s));
+  CHECK(eventually([&] { return node.err().find("fault: controller_silent") != std::string::npos; }, 10s));
+  CHECK_FALSE(node.wait_exit(0ms).has_value());  // garbage is a fault, not a crash
+
+  // Still garbled: a new session's command is faulted again (the host is told its positions are stale).
+  const size_t faults_before = count_of(node.err(), "fault: controller_silent");
+  (void)probe_once(url);
+  CHECK(eventually([&] { return count_of(node.err(), "fault: controller_silent") > faults_before; }, 10s));
+  CHECK_FALSE(node.wait_exit(0ms).has_value());
+
+  // Garbled off: a new session (HELLO leaves Faulted; the node is still e-stopped) gets its sample,
+  // and brat-node says the controller answers again.
+  emu.signal(SIGUSR1);
+  REQUIRE(emu.wait_stdout_contains("{\"event\":\"ssc32_reply_fault\",\"mode\":\"none\"", 10s));
+  ProbeResult after;
+  REQUIRE(eventually([&] { return (after = probe_once(url)).exit_code == 0; }, 30s));
+  CHECK(after.json["sample"]["accel_g"][2].get<double>() == Approx(1.0).margin(0.1));
+  CHECK(after.json["sample"]["positions"] == clean.json["sample"]["positions"]);  // read back, not garbage
+  CHECK(eventually([&] { return node.err().find("ssc32: answering again") != std::string::npos; }, 10s));
+  CHECK(count_of(node.err(), "ssc32: malformed reply") == 1);
+
+  node.signal(SIGTERM);
+  CHECK(node.wait_exit(10s) == 0);
+  emu.signal(SIGTERM);
+  CHECK(emu.wait_exit(10s) == 0);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("brat-node refuses to start against an SSC-32 whose VER reply is garbled or cut short") {
+  struct Case {
+    const char* mode;
+    const char* why;
+  };
+  const Case c = GENERATE(Case{"garbled", "did not answer VER: malformed reply"},
+                          Case{"short", "did not answer VER: no reply within the timeout"});
+  INFO("--ssc32-reply-fault " << c.mode);
+  const fs::path dir = fresh_dir(std::string("bad-ver-") + c.mode);
+  const fs::path ssc32 = dir / "ssc32";
+  const fs::path i2c = dir / "i2c.sock";
+  ChildProcess emu({bin("gaitlab-emu"), "--robot", "brat", "--ssc32-pty", ssc32.string(), "--i2c-socket",
+                    i2c.string(), "--ssc32-reply-fault", c.mode});
+  REQUIRE(emu.wait_stdout_contains("\"listening\"", 20s));
+  CHECK(emu.out().find(std::string("\"ssc32_reply_fault\":\"") + c.mode + "\"") != std::string::npos);
+
+  ChildProcess node({bin("brat-node"), "--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen",
+                     "tcp://127.0.0.1:" + std::to_string(free_port())});
+  CHECK(node.wait_exit(20s) == 1);
+  CHECK(node.err().find(c.why) != std::string::npos);
+  CHECK_FALSE(emu.wait_exit(0ms).has_value());
+
+  emu.signal(SIGTERM);
+  CHECK(emu.wait_exit(10s) == 0);
+  fs::remove_all(dir);
+}

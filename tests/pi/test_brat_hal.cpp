@@ -234,6 +234,77 @@ TEST_CASE("a silent SSC-32 raises FAULT ControllerSilent once, never a hang", "[
   CHECK(nacks[0].status == proto::Status::Faulted);
 }
 
+TEST_CASE("a command after the host clears a controller fault is answered even while the SSC-32 stays broken",
+          "[pi][hal]") {
+  Rig rig;
+  rig.handshake();
+  rig.controller_silent = true;
+  auto run_until_not_executing = [&rig] {
+    for (int ms = 0; ms < 100 && rig.node.state() == proto::NodeState::Executing; ++ms) {
+      rig.send(proto::Heartbeat{});
+      rig.now_us += 1000;
+      rig.poll();
+    }
+  };
+  rig.command({1600, 1500, 1500, 1500, 1500, 1500}, 0);
+  run_until_not_executing();
+  REQUIRE(rig.node.state() == proto::NodeState::Faulted);
+  REQUIRE(rig.take<proto::Fault>().size() == 1);
+  REQUIRE(rig.take<proto::Nack>().size() == 1);
+
+  // Still broken: the next command must end in a NACK, not stay "executing" for ever.
+  rig.send(proto::ClearEstop{});
+  rig.poll();
+  REQUIRE(rig.node.state() == proto::NodeState::Ready);
+  rig.command({1500, 1500, 1500, 1500, 1500, 1500}, 0);
+  run_until_not_executing();
+  CHECK(rig.node.state() == proto::NodeState::Faulted);
+  const auto faults = rig.take<proto::Fault>();
+  REQUIRE(faults.size() == 1);
+  CHECK(faults[0].code == proto::FaultCode::ControllerSilent);
+  const auto nacks = rig.take<proto::Nack>();
+  REQUIRE(nacks.size() == 1);
+  CHECK(nacks[0].status == proto::Status::Faulted);
+
+  // Answering again: cleared once more, a command completes with its sample.
+  rig.controller_silent = false;
+  rig.send(proto::ClearEstop{});
+  rig.poll();
+  rig.command({1550, 1500, 1500, 1500, 1500, 1500}, 0);
+  CHECK(rig.run_until_sample().size() == 1);
+  CHECK(rig.hal.controller_ok());
+  CHECK(rig.take<proto::Fault>().empty());
+}
+
+TEST_CASE("every command of an e-stopped node that reads a broken SSC-32 is followed by FAULT ControllerSilent",
+          "[pi][hal]") {
+  Rig rig;
+  rig.handshake();
+  rig.command({1600, 1500, 1500, 1500, 1500, 1500}, 0);
+  REQUIRE(rig.run_until_sample().size() == 1);
+  rig.send(proto::Estop{0});
+  rig.poll();
+  REQUIRE(rig.node.state() == proto::NodeState::Estopped);
+  (void)rig.take<proto::Ack>();
+  for (int round = 0; round < 2; ++round) {
+    INFO("command " << round);
+    rig.send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 1u});  // a new host, still e-stopped
+    rig.poll();
+    REQUIRE(rig.node.state() == proto::NodeState::Estopped);
+    REQUIRE(rig.take<proto::Fault>().empty());
+    rig.controller_silent = true;  // from the first command on (the second HELLO's hold finds it broken too)
+    rig.command({1500, 1500, 1500, 1500, 1500, 1500}, 0);
+    const auto samples = rig.take<proto::SensorSample>();
+    REQUIRE(samples.size() == 1);
+    CHECK((samples[0].flags & proto::kSampleEstopped) != 0);
+    CHECK(samples[0].positions[0] == 1600);  // the last pose read, not garbage
+    const auto faults = rig.take<proto::Fault>();
+    REQUIRE(faults.size() == 1);
+    CHECK(faults[0].code == proto::FaultCode::ControllerSilent);
+    CHECK(faults[0].detail == static_cast<uint16_t>(Ssc32Status::Timeout));
+  }
+}
+
 TEST_CASE("a missing MPU6050 is FAULT SensorMissing at session start", "[pi][hal]") {
   Rig rig;
   rig.bus.nack = true;

@@ -99,6 +99,10 @@ TEST_CASE("malformed replies are errors", "[pi][ssc32]") {
     link.script("x");
     CHECK(driver.busy(moving) == Ssc32Status::Malformed);
   }
+  SECTION("Q answered by a valid status followed by junk") {
+    link.script(bytes({'.', 0xFF, 0x00}));
+    CHECK(driver.busy(moving) == Ssc32Status::Malformed);
+  }
   SECTION("QP answered short") {
     link.script(bytes({150}));
     CHECK(driver.read_pulses({0, 1, 2}, pulses) == Ssc32Status::Timeout);
