@@ -114,9 +114,7 @@ Rollout run_episode(Env& env, const Eigen::MatrixXd& m, const Eigen::VectorXd& m
     StepResult s = env.step(linear_action(m, mean, std_dev, obs));
     ++r.steps;
     r.episode_return += s.reward;
-    const double clipped =
-        config.reward_clip > 0.0 ? std::clamp(s.reward, -config.reward_clip, config.reward_clip) : s.reward;
-    r.shifted_return += clipped - config.reward_shift;
+    r.shifted_return += clip_reward(s.reward, config.reward_clip) - config.reward_shift;
     if (s.fell) ++r.falls;
     if (s.terminated || s.truncated) break;
     if (config.max_episode_steps > 0 && r.steps >= config.max_episode_steps) break;

@@ -16,13 +16,17 @@ namespace gaitlab::host {
 DdpgConfig ddpg_preset(const std::string& name) {
   if (name == "cleanrl") return DdpgConfig{};  // CleanRL ddpg_continuous_action.py defaults
   if (name == "walker") {
-    // The paper's 400-300 networks with its learning rates (actor 1e-4, critic 1e-3); a smaller
-    // buffer than 1e6 because one walker transition is 55 floats and the machine is shared.
+    // Measured on this walker (README): the paper's 400-300 networks update about 100 times a second
+    // on one core here and had not learned to walk after 100 000 steps; 128-128 networks update six
+    // times faster and, with the fall's -100 clipped to -1 like ARS's rewards, learn to step forward
+    // within 100 000 steps. Learning rates and gamma 0.98 as rl-zoo's DDPG on BipedalWalker.
     DdpgConfig c;
-    c.actor_hidden = {400, 300};
-    c.critic_hidden = {400, 300};
-    c.actor_learning_rate = 1e-4;
+    c.actor_hidden = {128, 128};
+    c.critic_hidden = {128, 128};
+    c.actor_learning_rate = 1e-3;
     c.critic_learning_rate = 1e-3;
+    c.gamma = 0.98;
+    c.reward_clip = 1.0;
     c.buffer_size = 300000;
     c.learning_starts = 10000;
     c.batch_size = 128;
@@ -52,6 +56,7 @@ const ConfigFields<DdpgConfig>& ddpg_fields() {
           .number("noise_std", &DdpgConfig::noise_std, non_negative, "is not >= 0")
           .number("ou_theta", &DdpgConfig::ou_theta, non_negative, "is not >= 0")
           .number("ou_dt", &DdpgConfig::ou_dt, positive, "is not > 0")
+          .number("reward_clip", &DdpgConfig::reward_clip, non_negative, "is < 0")
           .integer("checkpoint_every_episodes", &DdpgConfig::checkpoint_every_episodes, 1);
   return fields;
 }
@@ -75,6 +80,7 @@ nlohmann::json to_json(const DdpgConfig& c) {
           {"noise_std", c.noise_std},
           {"ou_theta", c.ou_theta},
           {"ou_dt", c.ou_dt},
+          {"reward_clip", c.reward_clip},
           {"checkpoint_every_episodes", c.checkpoint_every_episodes}};
 }
 
@@ -177,7 +183,7 @@ float Ddpg::q_value(const std::vector<float>& obs, const std::vector<float>& act
 
 std::optional<DdpgLosses> Ddpg::observe(const std::vector<float>& obs, const std::vector<float>& action, double reward,
                                         const std::vector<float>& next_obs, bool terminated) {
-  replay_.add(obs, action, static_cast<float>(reward), next_obs, terminated);
+  replay_.add(obs, action, static_cast<float>(clip_reward(reward, config_.reward_clip)), next_obs, terminated);
   ++steps_;
   if (steps_ <= config_.learning_starts) return std::nullopt;
   return update_once();

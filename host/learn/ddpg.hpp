@@ -34,10 +34,14 @@ struct DdpgConfig {
   double noise_std = 0.1;                    // Gaussian std, or the OU sigma
   double ou_theta = 0.15;                    // OU mean reversion rate
   double ou_dt = 0.01;                       // OU time step
+  // Rewards stored for training are clipped to [-reward_clip, reward_clip]; 0 = no clip (see
+  // clip_reward). Episode returns in the log stay unclipped.
+  double reward_clip = 0.0;
   int checkpoint_every_episodes = 10;        // episodes between checkpoints (and one at the end)
 };
 
-// "cleanrl" (the struct defaults) or "walker"; anything else throws ConfigError listing both.
+// "cleanrl" (the struct defaults) or "walker" (128-128, rewards clipped to +-1); anything else throws
+// ConfigError listing both.
 DdpgConfig ddpg_preset(const std::string& name);
 // Overrides fields of base from j; unknown keys and bad values throw ConfigError naming "ddpg.<key>".
 DdpgConfig ddpg_config_from_json(const nlohmann::json& j, DdpgConfig base);

@@ -1,6 +1,7 @@
 #pragma once
 // What a learner's training loop reports to, and asks of, the run that hosts it (host/run/). The
 // loop itself lives in the learner's own file, CleanRL style.
+#include <algorithm>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 
@@ -16,6 +17,12 @@ struct EpisodeStats {
   int64_t rollouts = 1;        // episodes this record covers: 1, or a population learner's whole generation
   nlohmann::json extra;        // learner-specific metrics, e.g. {"losses/td_loss": 0.01}
 };
+
+// The reward a learner trains on: clipped to [-clip, clip], or untouched when clip is 0. On the walker
+// a fall's -100 is a thousand times a good step's reward; unclipped it swamps every other signal.
+inline double clip_reward(double reward, double clip) {
+  return clip > 0.0 ? std::clamp(reward, -clip, clip) : reward;
+}
 
 class TrainContext {
  public:

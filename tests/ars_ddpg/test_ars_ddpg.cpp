@@ -383,6 +383,29 @@ TEST_CASE("ddpg with the same seed gives the same first updates") {
   }
 }
 
+TEST_CASE("ddpg with reward_clip trains on clipped rewards and without it on the raw ones") {
+  // Two agents with the same seed see the same transitions except one reward, -1 against -100: with
+  // reward_clip 1 the updates are identical, without it they are not.
+  auto losses_with = [](double clip, double big_reward) {
+    DdpgConfig config = small_ddpg();
+    config.learning_starts = 4;
+    config.batch_size = 4;
+    config.reward_clip = clip;
+    Ddpg agent(config, 1, 1, 5);
+    std::vector<float> losses;
+    for (int t = 0; t < 12; ++t) {
+      const std::vector<float> obs{0.1f * static_cast<float>(t)};
+      const double reward = t == 2 ? big_reward : 0.5;
+      if (const auto l = agent.observe(obs, {0.2f}, reward, obs, t == 2)) losses.push_back(l->critic_loss);
+    }
+    return losses;
+  };
+  CHECK(losses_with(1.0, -100.0) == losses_with(1.0, -1.0));
+  CHECK(losses_with(0.0, -100.0) != losses_with(0.0, -1.0));
+  CHECK_THROWS_WITH(ddpg_config_from_json({{"reward_clip", -2}}, DdpgConfig{}),
+                    Catch::Contains("ddpg.reward_clip") && Catch::Contains("-2"));
+}
+
 TEST_CASE("ddpg training resumed from a checkpoint continues exactly like an uninterrupted run") {
   DdpgConfig config = small_ddpg();
   config.learning_starts = 100;
@@ -421,7 +444,8 @@ TEST_CASE("ddpg training resumed from a checkpoint continues exactly like an uni
 
 TEST_CASE("ddpg config errors name the key and the value") {
   const DdpgConfig walker = ddpg_preset("walker");
-  CHECK(walker.actor_hidden == std::vector<int>{400, 300});
+  CHECK(walker.actor_hidden == std::vector<int>{128, 128});
+  CHECK(walker.reward_clip == 1.0);
   CHECK(ddpg_config_from_json(to_json(walker), DdpgConfig{}).critic_learning_rate == walker.critic_learning_rate);
   CHECK_THROWS_WITH(ddpg_config_from_json({{"noise", "pink"}}, walker),
                     Catch::Contains("ddpg.noise") && Catch::Contains("pink"));
