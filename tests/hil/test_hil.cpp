@@ -16,6 +16,7 @@
 #include "common/frame.hpp"
 #include "sim/avr/avr_board.hpp"
 #include "tests/integration/child_process.hpp"
+#include "tests/integration/test_support.hpp"
 
 using namespace gaitlab::test;
 namespace fs = std::filesystem;
@@ -28,13 +29,6 @@ void require_elf() {
   INFO("no firmware at " << kElf.string()
                          << ": build the firmware first: cmake --preset mega && cmake --build build-mega");
   REQUIRE(fs::exists(kElf));
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("gaitlab-hil-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
 }
 
 std::vector<nlohmann::json> events(const std::string& out, const std::string& name) {
@@ -91,7 +85,7 @@ bool wait_readable(int fd, std::chrono::milliseconds timeout) {
 }  // namespace
 
 TEST_CASE("gaitlab-avr-sim refuses a missing ELF and names it") {
-  const fs::path dir = fresh_dir("noelf");
+  const fs::path dir = fresh_dir("gaitlab-hil", "noelf");
   ChildProcess sim({bin("gaitlab-avr-sim"), "--elf", (dir / "nope.elf").string(), "--pty", (dir / "pty").string()});
   REQUIRE(sim.wait_exit(10s) == 2);
   CHECK_THAT(sim.err(), Catch::Contains("nope.elf"));
@@ -101,7 +95,7 @@ TEST_CASE("gaitlab-avr-sim refuses a missing ELF and names it") {
 
 TEST_CASE("hostd probe against the simulated ATmega2560 prints robot mega, the firmware version and the reset cause") {
   require_elf();
-  const fs::path dir = fresh_dir("probe");
+  const fs::path dir = fresh_dir("gaitlab-hil", "probe");
   AvrSim sim(dir);
   ChildProcess probe({bin("hostd"), "probe", "--port", sim.pty.string(), "--json"});
   REQUIRE(probe.wait_exit(30s) == 0);
@@ -122,7 +116,7 @@ TEST_CASE("hostd probe against the simulated ATmega2560 prints robot mega, the f
 
 TEST_CASE("a short dqn training run through the simulated ATmega2560 exits 0") {
   require_elf();
-  const fs::path dir = fresh_dir("train");
+  const fs::path dir = fresh_dir("gaitlab-hil", "train");
   AvrSim sim(dir);
   ChildProcess train({bin("hostd"), "train", "--robot", "mega", "--learner", "dqn", "--port", sim.pty.string(),
                       "--steps", "200", "--quiet", "--run-dir", (dir / "runs").string()});
@@ -139,7 +133,7 @@ TEST_CASE("a short dqn training run through the simulated ATmega2560 exits 0") {
 
 TEST_CASE("killing hostd makes the firmware de-energise the coils within 300 ms of simulated time") {
   require_elf();
-  const fs::path dir = fresh_dir("kill");
+  const fs::path dir = fresh_dir("gaitlab-hil", "kill");
   AvrSim sim(dir);
   ChildProcess train({bin("hostd"), "train", "--robot", "mega", "--learner", "dqn", "--port", sim.pty.string(),
                       "--steps", "10000000", "--quiet", "--run-dir", (dir / "runs").string()});
@@ -169,7 +163,7 @@ TEST_CASE("killing hostd makes the firmware de-energise the coils within 300 ms 
 
 TEST_CASE("garbage and single bit flips into the simulated UART are counted and the firmware keeps answering") {
   require_elf();
-  const fs::path dir = fresh_dir("garbage");
+  const fs::path dir = fresh_dir("gaitlab-hil", "garbage");
   AvrSim sim(dir);
   const int fd = ::open(sim.pty.c_str(), O_RDWR | O_NOCTTY);
   REQUIRE(fd >= 0);
@@ -219,7 +213,7 @@ TEST_CASE("garbage and single bit flips into the simulated UART are counted and 
 
 TEST_CASE("without an accelerometer on the bus the firmware reports a sensor fault") {
   require_elf();
-  const fs::path dir = fresh_dir("noaccel");
+  const fs::path dir = fresh_dir("gaitlab-hil", "noaccel");
   AvrSim sim(dir, {"--no-accel"});
   // The firmware checks DEVID at start-up or at the session's first sample; a probe covers both.
   ChildProcess probe({bin("hostd"), "probe", "--port", sim.pty.string(), "--json"});

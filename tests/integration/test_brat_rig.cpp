@@ -16,34 +16,17 @@
 #include <thread>
 
 #include "tests/integration/child_process.hpp"
+#include "tests/integration/test_support.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
+using gaitlab::test::bin;
 using gaitlab::test::ChildProcess;
+using gaitlab::test::eventually;
+using gaitlab::test::free_tcp_port;
+using gaitlab::test::fresh_dir;
 
 namespace {
-
-std::string bin(const std::string& name) { return std::string(GAITLAB_BIN_DIR) + "/" + name; }
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("gaitlab-rig-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-// A TCP port nothing listens on right now (the kernel picks it; brat-node binds it a moment later).
-int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
-  socklen_t len = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
 
 nlohmann::json last_truth(const fs::path& file) {
   std::ifstream in(file);
@@ -66,21 +49,10 @@ void write_standing_policy(const fs::path& path) {
                              .dump();
 }
 
-// Polls until pred holds; false at the deadline.
-template <typename Pred>
-bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(20ms);  // polling interval of a condition with a deadline
-  }
-  return pred();
-}
-
 }  // namespace
 
 TEST_CASE("brat-node drives the emulated SSC-32 and MPU6050 and hostd probes it, replays a policy and sees link loss hold the pose") {
-  const fs::path dir = fresh_dir("path");
+  const fs::path dir = fresh_dir("gaitlab-rig", "path");
   const fs::path ssc32 = dir / "ssc32";
   const fs::path i2c = dir / "i2c.sock";
   const fs::path truth = dir / "truth.jsonl";
@@ -88,7 +60,7 @@ TEST_CASE("brat-node drives the emulated SSC-32 and MPU6050 and hostd probes it,
                     i2c.string(), "--truth", truth.string(), "--seed", "3"});
   REQUIRE(emu.wait_stdout_contains("\"listening\"", 20s));
 
-  const int port = free_port();
+  const int port = free_tcp_port();
   const std::string url = "tcp://127.0.0.1:" + std::to_string(port);
   ChildProcess node({bin("brat-node"), "--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen",
                      "tcp://127.0.0.1:" + std::to_string(port)});
@@ -180,7 +152,7 @@ ProbeResult probe_once(const std::string& url) {
 }  // namespace
 
 TEST_CASE("garbled SSC-32 replies make brat-node raise FAULT controller_silent for a malformed reply, not crash, and recover once they stop") {
-  const fs::path dir = fresh_dir("garbled");
+  const fs::path dir = fresh_dir("gaitlab-rig", "garbled");
   const fs::path ssc32 = dir / "ssc32";
   const fs::path i2c = dir / "i2c.sock";
   ChildProcess emu({bin("gaitlab-emu"), "--robot", "brat", "--ssc32-pty", ssc32.string(), "--i2c-socket",
@@ -188,7 +160,7 @@ TEST_CASE("garbled SSC-32 replies make brat-node raise FAULT controller_silent f
   REQUIRE(emu.wait_stdout_contains("\"listening\"", 20s));
   CHECK(emu.out().find("\"ssc32_reply_fault\":\"none\"") != std::string::npos);
 
-  const int port = free_port();
+  const int port = free_tcp_port();
   const std::string url = "tcp://127.0.0.1:" + std::to_string(port);
   ChildProcess node({bin("brat-node"), "--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen", url});
 
@@ -243,7 +215,7 @@ TEST_CASE("brat-node refuses to start against an SSC-32 whose VER reply is garbl
   const Case c = GENERATE(Case{"garbled", "did not answer VER: malformed reply"},
                           Case{"short", "did not answer VER: no reply within the timeout"});
   INFO("--ssc32-reply-fault " << c.mode);
-  const fs::path dir = fresh_dir(std::string("bad-ver-") + c.mode);
+  const fs::path dir = fresh_dir("gaitlab-rig", std::string("bad-ver-") + c.mode);
   const fs::path ssc32 = dir / "ssc32";
   const fs::path i2c = dir / "i2c.sock";
   ChildProcess emu({bin("gaitlab-emu"), "--robot", "brat", "--ssc32-pty", ssc32.string(), "--i2c-socket",
@@ -252,7 +224,7 @@ TEST_CASE("brat-node refuses to start against an SSC-32 whose VER reply is garbl
   CHECK(emu.out().find(std::string("\"ssc32_reply_fault\":\"") + c.mode + "\"") != std::string::npos);
 
   ChildProcess node({bin("brat-node"), "--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen",
-                     "tcp://127.0.0.1:" + std::to_string(free_port())});
+                     "tcp://127.0.0.1:" + std::to_string(free_tcp_port())});
   CHECK(node.wait_exit(20s) == 1);
   CHECK(node.err().find(c.why) != std::string::npos);
   CHECK_FALSE(emu.wait_exit(0ms).has_value());

@@ -10,18 +10,12 @@
 #include <random>
 
 #include "tests/integration/child_process.hpp"
+#include "tests/integration/test_support.hpp"
 
 using namespace gaitlab::test;
 namespace fs = std::filesystem;
 
 namespace {
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("gaitlab-it-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
 
 std::vector<nlohmann::json> read_jsonl(const fs::path& path) {
   std::vector<nlohmann::json> lines;
@@ -85,7 +79,7 @@ TEST_CASE("every program answers --help") {
 }
 
 TEST_CASE("hostd probe prints the emulated Mega's capabilities and a sample") {
-  const fs::path dir = fresh_dir("probe");
+  const fs::path dir = fresh_dir("gaitlab-it", "probe");
   Emulator emu(dir);
   ChildProcess probe({bin("hostd"), "probe", "--port", emu.pty.string(), "--json"});
   REQUIRE(probe.wait_exit(10s) == 0);
@@ -116,7 +110,7 @@ TEST_CASE("hostd probe fails with exit code 1 when nothing answers") {
 }
 
 TEST_CASE("a short training run over the emulator's pty writes a complete run directory") {
-  const fs::path root = fresh_dir("train");
+  const fs::path root = fresh_dir("gaitlab-it", "train");
   ChildProcess train({bin("hostd"), "train", "--robot", "mega", "--learner", "dqn", "--steps", "400",
                       "--seed", "2", "--run-dir", root.string()});
   REQUIRE(train.wait_exit(120s) == 0);
@@ -147,7 +141,7 @@ TEST_CASE("a short training run over the emulator's pty writes a complete run di
 }
 
 TEST_CASE("killing hostd mid-run makes the emulator stop the motors within 300 ms") {
-  const fs::path dir = fresh_dir("kill");
+  const fs::path dir = fresh_dir("gaitlab-it", "kill");
   Emulator emu(dir);
   ChildProcess train({bin("hostd"), "train", "--port", emu.pty.string(), "--steps", "10000000", "--quiet",
                       "--run-dir", (dir / "runs").string()});
@@ -167,7 +161,7 @@ TEST_CASE("killing hostd mid-run makes the emulator stop the motors within 300 m
 }
 
 TEST_CASE("garbage written into the pty is counted and the session survives") {
-  const fs::path dir = fresh_dir("garbage");
+  const fs::path dir = fresh_dir("gaitlab-it", "garbage");
   Emulator emu(dir);
   ChildProcess train({bin("hostd"), "train", "--port", emu.pty.string(), "--steps", "1500", "--quiet",
                       "--run-dir", (dir / "runs").string()});
@@ -193,7 +187,7 @@ TEST_CASE("garbage written into the pty is counted and the session survives") {
 }
 
 TEST_CASE("Ctrl-C stops the motors, checkpoints, exits 0, and --resume continues the run") {
-  const fs::path root = fresh_dir("sigint");
+  const fs::path root = fresh_dir("gaitlab-it", "sigint");
   ChildProcess train({bin("hostd"), "train", "--steps", "10000000", "--quiet", "--run-dir", root.string()});
   REQUIRE(wait_log_lines(root, 1, 60s));
   train.signal(SIGINT);
@@ -224,7 +218,7 @@ TEST_CASE("Ctrl-C stops the motors, checkpoints, exits 0, and --resume continues
 }
 
 TEST_CASE("bad command lines and configs exit 2 and name the key and the value") {
-  const fs::path dir = fresh_dir("badcfg");
+  const fs::path dir = fresh_dir("gaitlab-it", "badcfg");
   struct Case {
     std::vector<std::string> args;
     std::vector<std::string> mentions;
@@ -256,7 +250,7 @@ TEST_CASE("bad command lines and configs exit 2 and name the key and the value")
 }
 
 TEST_CASE("every learner trains on the walker in-process, leaves a policy and a checkpoint, and hostd eval replays it") {
-  const fs::path root = fresh_dir("walker");
+  const fs::path root = fresh_dir("gaitlab-it", "walker");
   const std::vector<std::vector<std::string>> runs = {
       {"--learner", "neat", "--generations", "2", "--threads", "2"},
       {"--learner", "ars", "--generations", "2", "--threads", "2"},
@@ -313,7 +307,7 @@ TEST_CASE("every learner trains on the walker in-process, leaves a policy and a 
 }
 
 TEST_CASE("hostd compare trains learners x seeds and writes compare.md, compare.json and compare.png") {
-  const fs::path root = fresh_dir("compare");
+  const fs::path root = fresh_dir("gaitlab-it", "compare");
   ChildProcess compare({bin("hostd"), "compare", "--task", "walker", "--learners", "ars,ddpg", "--seeds", "2",
                         "--budget-steps", "1500", "--eval-episodes", "2", "--threads", "2", "--run-dir",
                         root.string()});
@@ -377,7 +371,7 @@ TEST_CASE("hostd bench neat-xor and walker-steps print one JSON object each") {
 }
 
 TEST_CASE("neat trains brat-walk on the emulated BRAT and a second run starts from its population") {
-  const fs::path root = fresh_dir("brat");
+  const fs::path root = fresh_dir("gaitlab-it", "brat");
   std::ofstream(root / "small.json") << R"({"neat": {"population_size": 6}, "task": {"episode_steps": 5}})";
   ChildProcess sim({bin("hostd"), "train", "--robot", "brat", "--learner", "neat", "--generations", "2", "--config",
                     (root / "small.json").string(), "--quiet", "--run-dir", (root / "sim").string()});
