@@ -8,8 +8,9 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic" AND CMAKE_SYSTEM_PROCESSOR STREQUAL "avr
 else()
   set(GAITLAB_AVR OFF)
 endif()
-# The Raspberry Pi cross build (preset `pi`, toolchains/arm-linux-gnueabihf.cmake) has no ODE, Eigen
-# or CLI11: it builds the protocol, the node core, brat-node and the tests that need none of them.
+# The Raspberry Pi cross build (preset `pi`, toolchains/arm-linux-gnueabihf.cmake) has no ODE: it
+# builds the protocol, the node core, brat-node, hostd without the simulator, and the tests that need
+# no ODE.
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_SYSTEM_PROCESSOR MATCHES "^arm")
   set(GAITLAB_PI ON)
 else()
@@ -47,6 +48,16 @@ if(GAITLAB_PI)
   endif()
   if(NOT TARGET brat-node)
     message(STATUS "gaitlab pi: no brat-node in this build (GAITLAB_PI_BRAT_NODE=${GAITLAB_PI_BRAT_NODE})")
+  endif()
+
+  # hostd on the Pi: everything over a real link (probe, train, eval, bench neat-xor / dqn-update).
+  # ODE cannot be had for armhf here, so the emulator-backed parts are left out (host/CMakeLists.txt).
+  option(GAITLAB_PI_HOSTD "Pi build: build hostd (host/, without the emulator)" ON)
+  if(GAITLAB_PI_HOSTD)
+    find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+    find_package(CLI11 REQUIRED)
+    set(GAITLAB_HOSTD_EMULATOR OFF)
+    add_subdirectory(host)
   endif()
 
   include(CTest)

@@ -19,12 +19,17 @@ function(gaitlab_add_test name)
 endfunction()
 
 # The Pi cross build (GAITLAB_PI, preset pi) has no ODE: only the tests of the parts it builds, run
-# under qemu-arm by ctest.
+# under qemu-arm by ctest (hostd's own commands: tests/pi_qemu, from the default build).
 if(GAITLAB_PI)
   add_subdirectory(protocol)
   add_subdirectory(node)
   if(TARGET brat-node)  # absent with GAITLAB_PI_BRAT_NODE=OFF
     add_subdirectory(pi)
+  endif()
+  if(TARGET hostd)  # absent with GAITLAB_PI_HOSTD=OFF
+    # The learners hostd runs on the Pi, on its compiler and its NEON Eigen.
+    add_subdirectory(learn)
+    add_subdirectory(neat)
   endif()
   return()
 endif()

@@ -1,9 +1,18 @@
 # hostd's CLI and its wiring: robot connections (port, emulator over a pty, emulator in-process),
 # run configuration, subcommands.
-add_library(gaitlab_app STATIC commands.cpp connect.cpp emulator_process.cpp inprocess_transport.cpp
-  train_config.cpp tasks.cpp compare.cpp brat_backends.cpp)
-target_link_libraries(gaitlab_app PUBLIC gaitlab_link gaitlab_learn gaitlab_env gaitlab_run gaitlab_emu
-  nlohmann_json::nlohmann_json)
+# With GAITLAB_HOSTD_EMULATOR (host/CMakeLists.txt) the emulator-backed sources; without it (the Pi
+# build) emulator_absent.cpp, which answers every request for the emulator with a clear error.
+if(GAITLAB_HOSTD_EMULATOR)
+  set(_gaitlab_app_emulator_sources tasks.cpp inprocess_transport.cpp emulator_wired.cpp)
+  set(_gaitlab_app_emulator_libs gaitlab_emu)
+else()
+  set(_gaitlab_app_emulator_sources emulator_absent.cpp)
+  set(_gaitlab_app_emulator_libs)
+endif()
+add_library(gaitlab_app STATIC commands.cpp connect.cpp emulator_process.cpp train_config.cpp compare.cpp
+  brat_backends.cpp ${_gaitlab_app_emulator_sources})
+target_link_libraries(gaitlab_app PUBLIC gaitlab_link gaitlab_learn gaitlab_env gaitlab_run
+  ${_gaitlab_app_emulator_libs} nlohmann_json::nlohmann_json)
 target_include_directories(gaitlab_app PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_executable(hostd main.cpp)

@@ -9,19 +9,7 @@
 
 namespace gaitlab::host {
 
-WalkTruth EmulatorWalkOracle::truth() {
-  WalkTruth t;
-  emulator_.with([&](sim::Emulator& e) {
-    const sim::BratTruth bt = e.brat_model().truth();
-    t.distance = bt.distance;
-    t.fallen = bt.fallen;
-  });
-  return t;
-}
-
-void EmulatorWalkOracle::reset_world(uint64_t seed) {
-  emulator_.with([&](sim::Emulator& e) { e.reset_world(seed); });
-}
+// EmulatorWalkOracle: emulator_wired.cpp (emulator_absent.cpp in the Pi build).
 
 WalkTruth TruthFileOracle::truth() {
   std::ifstream in(path_);

@@ -6,10 +6,10 @@
 #include <nlohmann/json.hpp>
 
 #include "host/app/brat_backends.hpp"
+#include "host/app/emulator_support.hpp"
 #include "host/app/tasks.hpp"
 #include "host/app/train_config.hpp"
 #include "host/env/mega_balance.hpp"
-#include "host/env/walker_task.hpp"
 #include "host/learn/bench.hpp"
 #include "host/config/config_error.hpp"
 #include "host/learn/dqn.hpp"
@@ -128,6 +128,15 @@ nlohmann::json init_checkpoint(const std::filesystem::path& from, const TrainCon
   return *state;
 }
 
+// Before a run directory exists: a hostd without the emulator (the Pi build) refuses a run that needs
+// it, naming the task or the backend.
+void require_train_backend(const TrainConfig& config, ConnectOptions connect) {
+  if (is_simulated_task(config.task)) require_emulator("task \"" + config.task + "\"");
+  connect.robot = config.robot;
+  if (config.robot == "brat") connect.in_process = true;  // as run_train connects without --port
+  require_backend_built(connect);
+}
+
 int64_t checkpoint_generation(const nlohmann::json& state) {
   return state.at("neat").value("generation", int64_t{0});
 }
@@ -147,11 +156,13 @@ int run_train(const TrainArgs& args) {
     seed = saved.at("run").value("seed", args.seed);
     checkpoint = run->read_checkpoint();
     if (!checkpoint) throw std::runtime_error(args.resume->string() + " has no checkpoint to resume from");
+    require_train_backend(config, args.connect);
   } else {
     const std::string task = args.task ? *args.task : default_task(args.robot);
     config = load_train_config(args.config_file, args.preset, args.learner, task);
     config.robot = args.robot;
     check_task_fits(config, args.connect);
+    require_train_backend(config, args.connect);
     if (args.init_from) checkpoint = init_checkpoint(*args.init_from, config);
     run.emplace(RunDir::create(args.runs_root, make_run_id(config.task, config.learner, seed)));
   }
@@ -381,10 +392,11 @@ int run_bench(const BenchArgs& args) {
   if (args.name == "dqn-update") {
     result = bench_dqn_update(args.seconds);
   } else if (args.name == "walker-steps") {
-    result = bench_walker_steps(args.seconds);
+    result = bench_simulated_steps(args.seconds);
   } else if (args.name == "neat-xor") {
     result = bench_neat_xor(args.seeds, std::max(1, args.threads));
   } else if (args.name == "ars-walker") {
+    require_emulator("bench \"ars-walker\"");
     ArsBenchOptions opts;
     opts.minutes = args.minutes;
     opts.threads = std::max(1, args.threads);

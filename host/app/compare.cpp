@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "host/app/commands.hpp"
+#include "host/app/emulator_support.hpp"
 #include "host/app/tasks.hpp"
 #include "host/app/train_config.hpp"
 #include "host/config/config_error.hpp"
@@ -151,6 +152,7 @@ bool plot_compare(const fs::path& dir, const std::vector<std::string>& learners,
 }  // namespace
 
 int run_compare(const CompareArgs& args) {
+  require_emulator("compare (it trains on the simulated \"" + args.task + "\")");
   if (!is_simulated_task(args.task)) {
     throw ConfigError("--task " + args.task + ": compare trains in-process, on a simulated task (walker)");
   }

@@ -1,5 +1,6 @@
 #include "host/app/connect.hpp"
 
+#include "host/app/emulator_support.hpp"
 #include "host/app/inprocess_transport.hpp"
 
 namespace gaitlab::host {
@@ -13,7 +14,16 @@ const char* backend_name(Backend b) {
   return "unknown";
 }
 
+void require_backend_built(const ConnectOptions& options) {
+  if (options.port) return;
+  if (options.in_process) {
+    require_emulator("--in-process (and --robot brat without --port, which runs in-process)", kGivePortOrWorkstation);
+  }
+  require_emulator("--emulate (and --robot mega without --port: gaitlab-emu over a pty)", kGivePortOrWorkstation);
+}
+
 Connection connect_robot(const ConnectOptions& options) {
+  require_backend_built(options);
   Connection c;
   if (options.port) {
     c.backend = Backend::Port;

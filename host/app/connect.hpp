@@ -31,6 +31,11 @@ struct Connection {
   EmulatorAccess* in_process = nullptr;  // in-process only: the emulator behind the robot
 };
 
+// A hostd built without the emulator (the Pi build) has only Backend::Port: throws ConfigError naming
+// the emulator backend `options` asks for. connect_robot() checks it first; `train` also checks it
+// before it creates a run directory.
+void require_backend_built(const ConnectOptions& options);
+
 // Throws LinkError (nothing answers, versions disagree) or std::runtime_error (emulator missing).
 Connection connect_robot(const ConnectOptions& options);
 

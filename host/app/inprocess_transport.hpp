@@ -6,7 +6,11 @@
 #include <string>
 
 #include "host/link/transport.hpp"
-#include "sim/emu/emulator.hpp"
+
+// Declared only: the Pi build (no ODE) compiles against this header without the simulator's.
+namespace gaitlab::sim {
+class Emulator;
+}  // namespace gaitlab::sim
 
 namespace gaitlab::host {
 

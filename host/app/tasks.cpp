@@ -6,8 +6,6 @@
 
 namespace gaitlab::host {
 
-bool is_simulated_task(const std::string& task) { return task == "walker"; }
-
 EnvFactory simulated_task_factory(const std::string& task, const std::string& learner) {
   if (!is_simulated_task(task)) {
     throw ConfigError("task " + task + " runs on a robot or its emulator, not in-process");
@@ -24,5 +22,7 @@ void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx
   if (config.learner == "ddpg") train_ddpg(*factory(seed), config.ddpg, seed, ctx, resume_from);
   if (config.learner == "dqn") train_dqn(*factory(seed), config.dqn, seed, ctx, resume_from);
 }
+
+nlohmann::json bench_simulated_steps(double seconds) { return bench_walker_steps(seconds); }
 
 }  // namespace gaitlab::host

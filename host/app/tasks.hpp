@@ -13,7 +13,10 @@ namespace gaitlab::host {
 // actions (discretised_env.hpp).
 constexpr int kWalkerDqnLevels = 3;
 
-bool is_simulated_task(const std::string& task);  // walker
+inline bool is_simulated_task(const std::string& task) { return task == "walker"; }
+
+// These need the emulator: in a hostd built without it (the Pi build, emulator_support.hpp) they
+// throw ConfigError naming the task.
 
 // The walker for neat, ars and ddpg; the walker on the 3-level grid for dqn. Throws ConfigError for
 // a task that is not simulated in-process.
@@ -23,5 +26,8 @@ EnvFactory simulated_task_factory(const std::string& task, const std::string& le
 // evaluations of neat and ars), resuming from `resume_from` when given.
 void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx, int threads,
                      const nlohmann::json* resume_from = nullptr);
+
+// `hostd bench walker-steps`: the walker's raw simulation speed (walker_task.hpp).
+nlohmann::json bench_simulated_steps(double seconds);
 
 }  // namespace gaitlab::host
