@@ -38,8 +38,9 @@ bool wait_fd(int fd, short events, SteadyClock::time_point deadline) {
   for (;;) {
     pollfd p{fd, events, 0};
     const int r = ::poll(&p, 1, ms_until(deadline));
-    // A hung-up port reports POLLHUP without the event we want: that is a failure, not a retry.
-    if (r > 0) return (p.revents & events) != 0;
+    // A hung-up port (the pty's other end closed) is a failure, not a retry, whatever else it
+    // reports: a pty slave reports POLLHUP together with POLLIN and then reads nothing.
+    if (r > 0) return (p.revents & events) != 0 && (p.revents & (POLLHUP | POLLERR)) == 0;
     if (r == 0) return false;
     if (errno != EINTR) return false;
   }
@@ -107,7 +108,10 @@ size_t TtyByteLink::read(uint8_t* out, size_t n, SteadyClock::time_point deadlin
       got += static_cast<size_t>(r);
       continue;
     }
+    // With VMIN = VTIME = 0 an empty port reads 0 like EAGAIN; a hung-up one reads 0 too while poll
+    // calls it readable, so the deadline must end the loop, not only poll's timeout.
     if (r < 0 && errno != EAGAIN && errno != EINTR) break;
+    if (SteadyClock::now() >= deadline) break;
     if (!wait_fd(fd_, POLLIN, deadline)) break;
   }
   return got;

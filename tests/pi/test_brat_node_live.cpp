@@ -253,6 +253,25 @@ TEST_CASE("the tty link talks to an SSC-32 on a pty", "[pi][tty]") {
   CHECK(pulses == std::vector<int>{1700});
 }
 
+TEST_CASE("reading from an SSC-32 port whose other end has closed returns by the deadline", "[pi][tty]") {
+  // brat-node stopping after the emulator (or a USB adapter) went away: it asks the controller for
+  // positions to hold, and must get "no reply", not spin in the read for ever.
+  int master = -1;
+  int slave = -1;
+  REQUIRE(::openpty(&master, &slave, nullptr, nullptr, nullptr) == 0);
+  const std::string path = ::ttyname(slave);
+  pi::TtyByteLink link(path, 115200);
+  ::close(slave);
+  ::close(master);
+  uint8_t buf[4];
+  const auto start = std::chrono::steady_clock::now();
+  CHECK(link.read(buf, sizeof buf, start + 200ms) == 0);
+  CHECK(std::chrono::steady_clock::now() - start < 2s);
+  pi::Ssc32Driver driver(link, 100ms);
+  std::vector<int> pulses;
+  CHECK(driver.read_pulses({0}, pulses) != pi::Ssc32Status::Ok);
+}
+
 TEST_CASE("the host serial link opens a pty at 250000 baud and notices its hang-up", "[pi][tty]") {
   int master = -1, slave = -1;
   char name[256] = {};
