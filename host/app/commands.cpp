@@ -208,7 +208,7 @@ int run_train(const TrainArgs& args) {
     }
     train_simulated(config, seed, ctx, threads, resume_from);
   } else {
-    Connection conn = connect_robot(connect);
+    Connection conn = connect_for_run(connect);
     if (progress) {
       const std::string where = conn.backend == Backend::EmulatorPty ? "gaitlab-emu over " + conn.robot->describe()
                                                                        : conn.robot->describe();
@@ -293,7 +293,7 @@ int run_eval(const EvalArgs& args) {
   connect.robot = task == "brat-walk" ? "brat" : "mega";
   if (connect.robot == "brat" && !connect.port) connect.in_process = true;
   install_stop_handlers();
-  Connection conn = connect_robot(connect);
+  Connection conn = connect_for_run(connect);
   std::optional<BratWalkBackends> walk;
   std::unique_ptr<Env> task_env;
   BratWalkTask* brat = nullptr;

@@ -45,4 +45,10 @@ Connection connect_robot(const ConnectOptions& options) {
   return c;
 }
 
+Connection connect_for_run(const ConnectOptions& options) {
+  Connection c = connect_robot(options);
+  c.robot->resume();
+  return c;
+}
+
 }  // namespace gaitlab::host

@@ -38,6 +38,10 @@ void require_backend_built(const ConnectOptions& options);
 
 // Throws LinkError (nothing answers, versions disagree) or std::runtime_error (emulator missing).
 Connection connect_robot(const ConnectOptions& options);
+// connect_robot for a run (train, eval), which also clears a latched e-stop: every hostd leaves the
+// robot e-stopped, and a brat-node outlives the connection, so without it the run's commands would
+// not move anything. Starting a run is the operator's go-ahead; probe leaves the state as it is.
+Connection connect_for_run(const ConnectOptions& options);
 
 const char* backend_name(Backend b);
 

@@ -127,7 +127,7 @@ std::vector<float> BratWalkTask::reset() {
     const double half = 0.5 * std::max(1, s.max - s.min) * config_.action_range;
     prev_action_[static_cast<size_t>(j)] = static_cast<float>((p - 0.5 * (s.min + s.max)) / half);
   }
-  const RobotSample sample = robot_.command(cmd);
+  const RobotSample sample = command_that_runs(robot_, cmd);
   std::fill(prev_delta_rad_.begin(), prev_delta_rad_.end(), 0.0);
   last_distance_ = oracle_ ? oracle_->truth().distance : 0.0;
   start_distance_ = last_distance_;  // a truth file counts from the rig's start, not this episode's
@@ -162,7 +162,7 @@ StepResult BratWalkTask::step(const std::vector<float>& action) {
     prev_delta_rad_[k] = delta;
     pulses_[k] = p;
   }
-  const RobotSample sample = robot_.command(cmd);
+  const RobotSample sample = command_that_runs(robot_, cmd);
   prev_action_ = action;
 
   StepResult r;

@@ -77,7 +77,7 @@ std::vector<float> MegaBalanceTask::reset() {
   proto::JointCommand cmd{};
   cmd.count = kMegaJoints;
   cmd.mode = config_.reset_pose ? proto::CommandMode::AbsoluteSteps : proto::CommandMode::RelativeSteps;
-  last_ = robot_.command(cmd);
+  last_ = command_that_runs(robot_, cmd);
   steps_ = 0;
   return observe(last_);
 }
@@ -91,7 +91,7 @@ StepResult MegaBalanceTask::step(int action) {
   cmd.mode = proto::CommandMode::RelativeSteps;
   cmd.count = kMegaJoints;
   cmd.targets[joint] = static_cast<int16_t>(delta);
-  const RobotSample now = robot_.command(cmd);
+  const RobotSample now = command_that_runs(robot_, cmd);
 
   double accel_change = 0.0;
   for (size_t i = 0; i < 3; ++i) accel_change = std::max(accel_change, std::abs(now.accel_g[i] - last_.accel_g[i]));

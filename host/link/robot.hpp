@@ -55,4 +55,15 @@ class Robot {
   virtual std::string describe() const = 0;
 };
 
+// The command of a task's step or reset. A sample flagged Estopped says the command did not run
+// (the node's e-stop is latched): no learner may take it for what its action did.
+inline RobotSample command_that_runs(Robot& robot, const proto::JointCommand& cmd) {
+  RobotSample sample = robot.command(cmd);
+  if (sample.estopped()) {
+    throw LinkError(robot.describe() + ": the robot is e-stopped and did not run the command (a run clears " +
+                    "the stop when it starts; something stopped it since)");
+  }
+  return sample;
+}
+
 }  // namespace gaitlab::host

@@ -89,6 +89,8 @@ TEST_CASE("brat-node drives the emulated SSC-32 and MPU6050 and hostd probes it,
   ChildProcess real({bin("hostd"), "eval", "--policy", policy.string(), "--task", "brat-walk", "--port", url,
                      "--truth", truth.string(), "--episodes", "1"});
   REQUIRE(real.wait_exit(120s) == 0);
+  // The probe's exit left brat-node e-stopped: the run cleared it, so its commands really ran.
+  CHECK(node.err().find("estop cleared") != std::string::npos);
   const auto via_node = nlohmann::json::parse(real.out());
   ChildProcess sim({bin("hostd"), "eval", "--policy", policy.string(), "--task", "brat-walk", "--episodes", "1"});
   REQUIRE(sim.wait_exit(120s) == 0);

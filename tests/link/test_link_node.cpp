@@ -181,6 +181,17 @@ TEST_CASE("stop latches the node's e-stop and resume clears it", "[link][node]")
   CHECK(moved.positions == std::vector<int16_t>{400, 400});
 }
 
+TEST_CASE("a task's command on an e-stopped node is an error naming the stop, not a sample", "[link][node]") {
+  NodeBench bench;
+  auto session = Session::open(gaitlab::host::open_transport(bench.name), quick_options());
+  CHECK(gaitlab::host::command_that_runs(*session, move_to(30, 30)).positions == std::vector<int16_t>{30, 30});
+  // The state the last hostd leaves a brat-node in: its exit's ESTOP outlives the connection.
+  session->stop();
+  CHECK_THROWS_WITH(gaitlab::host::command_that_runs(*session, move_to(90, 90)), Catch::Contains("e-stopped"));
+  session->resume();
+  CHECK(gaitlab::host::command_that_runs(*session, move_to(90, 90)).positions == std::vector<int16_t>{90, 90});
+}
+
 TEST_CASE("config round-trips through the real node and a bad value is refused", "[link][node]") {
   NodeBench bench;
   auto session = Session::open(gaitlab::host::open_transport(bench.name), quick_options());
