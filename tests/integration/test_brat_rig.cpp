@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
@@ -37,14 +38,18 @@ nlohmann::json last_truth(const fs::path& file) {
   return last.empty() ? nlohmann::json() : nlohmann::json::parse(last);
 }
 
-// An ARS policy for brat-walk (3 accelerations in, 6 joint angles out) with every weight w: 0 holds
-// the standing pose, which any correct path must keep standing.
-void write_standing_policy(const fs::path& path) {
+// The action of a posture policy, per joint: hips, knees and ankles bend a little, alternately.
+constexpr std::array<double, 6> kPosture{0.5, -0.5, 0.5, -0.5, 0.5, -0.5};
+
+// An ARS policy for brat-walk (3 accelerations in, 6 joint angles out): action j = kPosture[j] times
+// the vertical acceleration, about 1 g. It moves every joint to a posture it can hold, and feels
+// the robot through the sensor, so both paths must move the servos and keep the robot up alike.
+void write_posture_policy(const fs::path& path) {
   nlohmann::json rows = nlohmann::json::array();
-  for (int r = 0; r < 6; ++r) rows.push_back(std::vector<double>(3, 0.0));
+  for (double a : kPosture) rows.push_back(std::vector<double>{0.0, 0.0, a});
   std::ofstream(path) << nlohmann::json{{"learner", "ars"},       {"version", "V2-t"},
                                         {"obs_dim", 3},           {"action_dim", 6},
-                                        {"weights", rows},        {"obs_mean", {0.0, 0.0, 1.0}},
+                                        {"weights", rows},        {"obs_mean", {0.0, 0.0, 0.0}},
                                         {"obs_std", {1.0, 1.0, 1.0}}}
                              .dump();
 }
@@ -83,15 +88,24 @@ TEST_CASE("brat-node drives the emulated SSC-32 and MPU6050 and hostd probes it,
   CHECK(probe["sample"]["accel_g"][2].get<double>() == Approx(1.0).margin(0.1));
   CHECK(std::abs(probe["sample"]["accel_g"][0].get<double>()) < 0.1);
 
-  // The same standing policy, through brat-node and in-process: both stand, neither walks or falls.
+  // The same posture policy, through brat-node and in-process: both move the joints, hold the
+  // posture without walking or falling, and pay the same energy for it.
   const fs::path policy = dir / "policy.json";
-  write_standing_policy(policy);
+  write_posture_policy(policy);
   ChildProcess real({bin("hostd"), "eval", "--policy", policy.string(), "--task", "brat-walk", "--port", url,
                      "--truth", truth.string(), "--episodes", "1"});
   REQUIRE(real.wait_exit(120s) == 0);
   // The probe's exit left brat-node e-stopped: the run cleared it, so its commands really ran.
   CHECK(node.err().find("estop cleared") != std::string::npos);
   const auto via_node = nlohmann::json::parse(real.out());
+  ChildProcess held({bin("hostd"), "probe", "--port", url, "--json", "--timeout-ms", "2000"});
+  REQUIRE(held.wait_exit(20s) == 0);
+  const auto positions = nlohmann::json::parse(held.out())["sample"]["positions"];
+  INFO("positions after the run " << positions.dump());
+  REQUIRE(positions.size() == kPosture.size());
+  for (size_t j = 0; j < kPosture.size(); ++j) {
+    CHECK((kPosture[j] > 0 ? positions[j].get<int>() > 1530 : positions[j].get<int>() < 1470));
+  }
   ChildProcess sim({bin("hostd"), "eval", "--policy", policy.string(), "--task", "brat-walk", "--episodes", "1"});
   REQUIRE(sim.wait_exit(120s) == 0);
   const auto in_process = nlohmann::json::parse(sim.out());
@@ -101,7 +115,9 @@ TEST_CASE("brat-node drives the emulated SSC-32 and MPU6050 and hostd probes it,
   CHECK(via_node["steps"] == in_process["steps"]);
   CHECK(std::abs(via_node["distance_m"][0].get<double>()) < 0.02);
   CHECK(std::abs(in_process["distance_m"][0].get<double>()) < 0.02);
-  CHECK(via_node["mean_return"].get<double>() == Approx(in_process["mean_return"].get<double>()).margin(0.02));
+  CHECK(via_node["mean_return"].get<double>() < -0.001);  // the energy of the moves
+  CHECK(in_process["mean_return"].get<double>() < -0.001);
+  CHECK(via_node["mean_return"].get<double>() == Approx(in_process["mean_return"].get<double>()).margin(0.003));
 
   // hostd has gone: brat-node's watchdog fires and the servos hold the pose (the robot stays up).
   REQUIRE(eventually([&] { return node.err().find("link timeout") != std::string::npos; }, 10s));
