@@ -1,11 +1,12 @@
 #pragma once
 // What the tests that run programs share besides ChildProcess: a scratch directory of their own, a
-// free TCP port, and polling a condition up to a deadline (never a bare sleep).
+// free TCP port and a connection to one, and polling a condition up to a deadline (never a bare sleep).
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -36,6 +37,21 @@ inline int free_tcp_port() {
   ::close(fd);
   if (!ok) throw std::runtime_error("free_tcp_port: no loopback port to bind");
   return ntohs(a.sin_port);
+}
+
+// A client socket connected to 127.0.0.1:port (a program under test listening there).
+inline int connect_loopback(int port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) throw std::runtime_error("connect_loopback: socket() failed");
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    ::close(fd);
+    throw std::runtime_error("connect_loopback: nothing listens on 127.0.0.1:" + std::to_string(port));
+  }
+  return fd;
 }
 
 // Polls until pred holds; false at the deadline.

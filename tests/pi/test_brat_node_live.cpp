@@ -26,6 +26,7 @@
 #include "firmware/pi/host_link.hpp"
 #include "firmware/pi/ssc32_driver.hpp"
 #include "tests/integration/child_process.hpp"
+#include "tests/integration/test_support.hpp"
 
 using namespace gaitlab;
 using namespace std::chrono_literals;
@@ -184,16 +185,6 @@ bool wait_stderr(const test::ChildProcess& p, const std::string& text, std::chro
   return false;
 }
 
-int connect_tcp(uint16_t port) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in sa{};
-  sa.sin_family = AF_INET;
-  sa.sin_port = htons(port);
-  sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0);
-  return fd;
-}
-
 // The host's end: frames out, frames in with a deadline.
 class Host {
  public:
@@ -316,7 +307,7 @@ TEST_CASE("brat-node serves a host over TCP with the SSC-32 on a pty and the MPU
   CHECK(err.find("SSC32-V2.50USB") != std::string::npos);
   CHECK(err.find("MPU6050 on unix:" + mpu.path() + " ready") != std::string::npos);
 
-  Host host(connect_tcp(port));
+  Host host(gaitlab::test::connect_loopback(port));
   host.send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 99u});
   proto::Capabilities caps{};
   REQUIRE(host.receive(caps, 5s));

@@ -11,20 +11,11 @@
 
 #include "firmware/pi/cli_options.hpp"
 #include "firmware/pi/host_link.hpp"
+#include "tests/integration/test_support.hpp"
 
 using namespace gaitlab::pi;
 
 namespace {
-
-int connect_to(uint16_t port) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in sa{};
-  sa.sin_family = AF_INET;
-  sa.sin_port = htons(port);
-  sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0);
-  return fd;
-}
 
 // Polls the link until it has read `want` bytes or a 2 s deadline passes.
 std::string read_from(HostLink& link, size_t want) {
@@ -58,7 +49,7 @@ TEST_CASE("the TCP link serves one host and a new connection replaces the old", 
   REQUIRE(link.port() != 0);
   CHECK_FALSE(link.connected());
 
-  const int first = connect_to(link.port());
+  const int first = gaitlab::test::connect_loopback(link.port());
   REQUIRE(::send(first, "hi", 2, 0) == 2);
   CHECK(read_from(link, 2) == "hi");
   CHECK(link.connected());
@@ -68,7 +59,7 @@ TEST_CASE("the TCP link serves one host and a new connection replaces the old", 
   REQUIRE(::recv(first, in, sizeof in, MSG_WAITALL) == 3);
   CHECK(in[2] == 3);
 
-  const int second = connect_to(link.port());
+  const int second = gaitlab::test::connect_loopback(link.port());
   REQUIRE(::send(second, "yo", 2, 0) == 2);
   CHECK(read_from(link, 2) == "yo");
   // The first connection was closed by the node.
