@@ -12,6 +12,10 @@ namespace gaitlab {
 namespace proto {
 
 constexpr uint8_t kDelimiter = 0x00;
+// Header flags. A JOINT_COMMAND re-sent with the seq of the command it repeats carries
+// kFlagRetransmit; a node that already executed that seq answers with a fresh sample instead of
+// moving again (docs/protocol.md, "Retransmission").
+constexpr uint8_t kFlagRetransmit = 0x01;
 constexpr size_t kHeaderSize = 5;
 constexpr size_t kCrcSize = 2;
 constexpr size_t kMaxFrame = kHeaderSize + kMaxPayload + kCrcSize;

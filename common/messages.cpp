@@ -7,7 +7,7 @@ namespace {
 
 bool valid_state(uint8_t v) { return v <= static_cast<uint8_t>(NodeState::Faulted); }
 bool valid_fault(uint8_t v) { return v <= static_cast<uint8_t>(FaultCode::Estop); }
-bool valid_status(uint8_t v) { return v <= static_cast<uint8_t>(Status::Faulted); }
+bool valid_status(uint8_t v) { return v <= static_cast<uint8_t>(Status::Unauthorized); }
 bool valid_mode(uint8_t v) { return v <= static_cast<uint8_t>(CommandMode::AbsoluteMicros); }
 bool valid_robot(uint8_t v) { return v <= static_cast<uint8_t>(RobotKind::Brat); }
 bool valid_sensor(uint8_t v) { return v <= static_cast<uint8_t>(SensorKind::Mpu6050); }
@@ -57,6 +57,8 @@ const char* status_name(Status status) {
     case Status::BadPayload: return "bad_payload";
     case Status::UnknownType: return "unknown_type";
     case Status::Faulted: return "faulted";
+    case Status::InUse: return "in_use";
+    case Status::Unauthorized: return "unauthorized";
   }
   return "unknown";
 }
@@ -100,12 +102,16 @@ void encode_payload(const Hello& m, Writer& w) {
   w.u8(m.protocol_version);
   w.u32(m.schema_hash);
   w.u32(m.nonce);
+  w.u8(m.flags);
+  for (uint8_t i = 0; i < kHelloAuthSize; ++i) w.u8(m.auth[i]);
 }
 
 bool decode_payload(Reader& r, Hello& m) {
   m.protocol_version = r.u8();
   m.schema_hash = r.u32();
   m.nonce = r.u32();
+  m.flags = r.u8();
+  for (uint8_t i = 0; i < kHelloAuthSize; ++i) m.auth[i] = r.u8();
   return r.ok();
 }
 
@@ -162,6 +168,7 @@ void encode_payload(const Heartbeat& m, Writer& w) {
   w.u16(m.bad_frames);
   w.u16(m.rx_overruns);
   w.u32(m.uptime_ms);
+  w.u32(m.challenge);
 }
 
 bool decode_payload(Reader& r, Heartbeat& m) {
@@ -170,6 +177,7 @@ bool decode_payload(Reader& r, Heartbeat& m) {
   m.bad_frames = r.u16();
   m.rx_overruns = r.u16();
   m.uptime_ms = r.u32();
+  m.challenge = r.u32();
   if (!valid_state(state) || !valid_fault(fault)) return false;
   m.state = static_cast<NodeState>(state);
   m.last_fault = static_cast<FaultCode>(fault);
@@ -243,6 +251,8 @@ void encode_payload(const Nack& m, Writer& w) {
   w.u8(m.host_version);
   w.u32(m.board_schema);
   w.u32(m.host_schema);
+  w.u32(m.owner_addr);
+  w.u16(m.owner_port);
 }
 
 bool decode_payload(Reader& r, Nack& m) {
@@ -253,6 +263,8 @@ bool decode_payload(Reader& r, Nack& m) {
   m.host_version = r.u8();
   m.board_schema = r.u32();
   m.host_schema = r.u32();
+  m.owner_addr = r.u32();
+  m.owner_port = r.u16();
   // ref_type is the type the peer sent, which may be one we do not know: keep it as a raw value.
   if (!valid_status(status)) return false;
   m.ref_type = static_cast<MsgType>(type);

@@ -9,7 +9,7 @@
 namespace gaitlab {
 namespace proto {
 
-constexpr uint8_t kProtocolVersion = 1;
+constexpr uint8_t kProtocolVersion = 2;
 constexpr uint8_t kMaxPayload = 96;  // bytes; the Mega has 8 KiB of SRAM
 constexpr uint8_t kMaxJoints = 8;
 
@@ -59,6 +59,8 @@ enum class Status : uint8_t {
   BadPayload = 11,
   UnknownType = 12,
   Faulted = 13,
+  InUse = 14,         // another host owns the session (NACK names it in owner_addr/owner_port)
+  Unauthorized = 15,  // HELLO's auth does not answer the board's challenge for its shared secret
 };
 
 enum class FaultCode : uint8_t {
@@ -82,10 +84,19 @@ enum class ConfigKey : uint8_t {
 
 // --- messages ------------------------------------------------------------------------------------
 
+// Flags of HELLO.
+constexpr uint8_t kHelloTakeOver = 0x01;  // replace a live session another host owns
+constexpr uint8_t kHelloAuthSize = 8;
+
 struct Hello {
   uint8_t protocol_version;
   uint32_t schema_hash;
   uint32_t nonce;
+  uint8_t flags;
+  // HMAC-SHA256(secret, challenge || nonce) truncated to 8 bytes, both u32 little-endian, where
+  // challenge is the one in the board's last HEARTBEAT; zeros when the host has no secret. Boards
+  // without a secret ignore it (docs/protocol.md, "Who drives the robot").
+  uint8_t auth[kHelloAuthSize];
 };
 
 struct JointSpec {
@@ -116,6 +127,7 @@ struct Heartbeat {
   uint16_t bad_frames;    // frames dropped by the receiver (CRC, COBS, length, overflow, type)
   uint16_t rx_overruns;   // bytes the UART lost before the receiver saw them
   uint32_t uptime_ms;
+  uint32_t challenge;     // what the next HELLO's auth must answer; 0 on boards without a secret
 };
 
 struct JointCommand {
@@ -157,6 +169,8 @@ struct Nack {
   uint8_t host_version;
   uint32_t board_schema;
   uint32_t host_schema;
+  uint32_t owner_addr;  // on InUse: the owning host's IPv4 address (host byte order), else 0
+  uint16_t owner_port;  // on InUse: its TCP port, else 0
 };
 
 struct Estop {
@@ -199,17 +213,17 @@ constexpr uint32_t fnv1a(const char* s, uint32_t h = 2166136261u) {
 // One line per message: name, then its fields in wire order. "[count]" marks a counted array.
 constexpr const char* kMessageSchema[kMsgTypeCount] = {
     "",
-    "HELLO u8:protocol_version u32:schema_hash u32:nonce",
+    "HELLO u8:protocol_version u32:schema_hash u32:nonce u8:flags u8[8]:auth",
     "CAPABILITIES u8:protocol_version u32:schema_hash u8:robot u8:fw_major u8:fw_minor u8:fw_patch "
     "u8:reset_cause u8:sensor u16:accel_lsb_per_g u16:heartbeat_timeout_ms u32:nonce_echo "
     "u8:joint_count [joint_count]{u8:kind i16:min i16:max}",
-    "HEARTBEAT u8:state u8:last_fault u16:bad_frames u16:rx_overruns u32:uptime_ms",
+    "HEARTBEAT u8:state u8:last_fault u16:bad_frames u16:rx_overruns u32:uptime_ms u32:challenge",
     "JOINT_COMMAND u8:mode u16:duration_ms u8:count [count]i16:targets",
     "SENSOR_SAMPLE u32:sample_counter u32:device_time_us i16:accel_x i16:accel_y i16:accel_z "
     "u16:accel_lsb_per_g u8:command_seq u8:flags u8:joint_count [joint_count]i16:positions",
     "ACK u8:ref_seq u8:ref_type u8:status",
     "NACK u8:ref_seq u8:ref_type u8:status u8:board_version u8:host_version u32:board_schema "
-    "u32:host_schema",
+    "u32:host_schema u32:owner_addr u16:owner_port",
     "ESTOP u8:reason",
     "CLEAR_ESTOP",
     "FAULT u8:code u16:detail",

@@ -120,7 +120,7 @@ bool check_handshake(std::string& failure) {
   node::Node node(hal, brat_board_info(config));
 
   proto::FrameWriter host_tx;
-  proto::Hello hello{proto::kProtocolVersion, proto::kSchemaHash, 0xB4A7u};
+  proto::Hello hello{proto::kProtocolVersion, proto::kSchemaHash, 0xB4A7u, 0, {}};
   uint8_t buf[proto::kMaxWireFrame];
   const size_t n = host_tx.write(hello, buf, sizeof buf);
   hal.push_from_host(buf, n);

@@ -301,7 +301,7 @@ void Session::handshake() {
   std::random_device entropy;
   for (int attempt = 0; attempt < options_.hello_attempts; ++attempt) {
     if (port_gone_) throw LinkError(named(dead_reason_));
-    const proto::Hello hello{proto::kProtocolVersion, proto::kSchemaHash, entropy()};
+    const proto::Hello hello{proto::kProtocolVersion, proto::kSchemaHash, entropy(), 0, {}};
     lock.unlock();
     send_expecting(hello, proto::MsgType::Hello, hello.nonce);
     lock.lock();

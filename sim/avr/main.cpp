@@ -81,7 +81,7 @@ int run_bench(const AvrSimOptions& options, double seconds) {
   uint8_t sink[512];
   // The board talks first after reset (SPEC §6: hostd waits for its first heartbeat).
   board.run_for(0.3);
-  gaitlab::sim::send_host_frame(board, proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 1}, writer);
+  gaitlab::sim::send_host_frame(board, proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 1, 0, {}}, writer);
   const uint64_t cycles0 = board.cycles();
   const double sim0 = board.sim_time_s();
   const double t0 = gaitlab::sim::wall_now_s();

@@ -198,7 +198,7 @@ int run_brat_devices(const EmuOptions& options, const std::string& ssc32_path, c
 int run_bench(const EmuOptions& options, double seconds) {
   Emulator emu(options);
   proto::FrameWriter writer;
-  proto::Hello hello{proto::kProtocolVersion, proto::kSchemaHash, 1};
+  proto::Hello hello{proto::kProtocolVersion, proto::kSchemaHash, 1, 0, {}};
   gaitlab::sim::send_host_frame(emu, hello, writer);
   std::mt19937 rng(static_cast<uint32_t>(options.seed));
   std::uniform_int_distribution<int> joint(0, gaitlab::sim::MegaModel::kJoints - 1);

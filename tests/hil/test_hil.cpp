@@ -272,7 +272,7 @@ TEST_CASE("the coil positions decoded from the pins agree with the positions the
   gaitlab::sim::AvrBoard board(options);
   InProcessHost host(board);
   board.run_for(0.3);
-  host.send(gaitlab::proto::Hello{gaitlab::proto::kProtocolVersion, gaitlab::proto::kSchemaHash, 42});
+  host.send(gaitlab::proto::Hello{gaitlab::proto::kProtocolVersion, gaitlab::proto::kSchemaHash, 42, 0, {}});
   const auto caps = host.run_until<gaitlab::proto::Capabilities>(2.0);
   REQUIRE(caps);
   CHECK(caps->nonce_echo == 42);
@@ -314,7 +314,7 @@ TEST_CASE("a step rate limit below the firmware's rate is reported as rate_excee
   board.set_event_sink([&](const nlohmann::json& e) { seen.push_back(e); });
   InProcessHost host(board);
   board.run_for(0.3);
-  host.send(gaitlab::proto::Hello{gaitlab::proto::kProtocolVersion, gaitlab::proto::kSchemaHash, 7});
+  host.send(gaitlab::proto::Hello{gaitlab::proto::kProtocolVersion, gaitlab::proto::kSchemaHash, 7, 0, {}});
   REQUIRE(host.run_until<gaitlab::proto::Capabilities>(2.0));
   gaitlab::proto::JointCommand cmd{};
   cmd.mode = gaitlab::proto::CommandMode::RelativeSteps;
@@ -338,7 +338,7 @@ TEST_CASE("with the coils held, a silent host makes the firmware de-energise the
   gaitlab::sim::AvrBoard board(options);
   InProcessHost host(board);
   board.run_for(0.3);
-  host.send(gaitlab::proto::Hello{gaitlab::proto::kProtocolVersion, gaitlab::proto::kSchemaHash, 7});
+  host.send(gaitlab::proto::Hello{gaitlab::proto::kProtocolVersion, gaitlab::proto::kSchemaHash, 7, 0, {}});
   REQUIRE(host.run_until<gaitlab::proto::Capabilities>(2.0));
   host.send(gaitlab::proto::ConfigSet{gaitlab::proto::ConfigKey::HoldCoils, 1});
   const auto hold = host.run_until<gaitlab::proto::ConfigValue>(1.0);

@@ -81,7 +81,7 @@ void FakeBoard::handle(const proto::Frame& frame) {
       if (script_.hello == HelloReply::VersionNack) {
         send(proto::Nack{frame.header.seq, proto::MsgType::Hello, proto::Status::VersionMismatch,
                          script_.nack_version, hello.protocol_version, script_.nack_schema,
-                         hello.schema_hash});
+                         hello.schema_hash, 0, 0});
         return;
       }
       proto::Capabilities caps{};
@@ -109,7 +109,7 @@ void FakeBoard::handle(const proto::Frame& frame) {
       ++commands;
       if (cmd.count == 0) {
         send(proto::Nack{frame.header.seq, proto::MsgType::JointCommand,
-                         proto::Status::BadJointCount, 0, 0, 0, 0});
+                         proto::Status::BadJointCount, 0, 0, 0, 0, 0, 0});
         return;
       }
       proto::SensorSample s{};

@@ -34,7 +34,7 @@ struct Bench {
     return guard.service(core);
   }
   void start_session() {
-    host.send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 42});
+    host.send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 42, 0, {}});
     hal.advance_ms(1);
   }
 };

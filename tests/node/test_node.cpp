@@ -51,7 +51,7 @@ BoardInfo servo_board() {
 }
 
 proto::Hello good_hello(uint32_t nonce = 0x12345678) {
-  return proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, nonce};
+  return proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, nonce, 0, {}};
 }
 
 proto::JointCommand command(proto::CommandMode mode, std::vector<int16_t> targets,
@@ -103,7 +103,7 @@ struct Bench {
   }
 
   static proto::Heartbeat heartbeat() {
-    return proto::Heartbeat{NodeState::NoSession, proto::FaultCode::None, 0, 0, 0};
+    return proto::Heartbeat{NodeState::NoSession, proto::FaultCode::None, 0, 0, 0, 0};
   }
 
   FakeHal hal;
@@ -186,7 +186,7 @@ TEST_CASE("a HELLO of another protocol version is refused naming both versions",
     CHECK(nack.host_schema == their_schema);
   }
   SECTION("in the HELLO payload") {
-    b.host.send(proto::Hello{9, proto::kSchemaHash, 1});
+    b.host.send(proto::Hello{9, proto::kSchemaHash, 1, 0, {}});
     b.node.poll();
     const auto nack = b.host.take_one<proto::Nack>();
     CHECK(nack.status == Status::VersionMismatch);
@@ -206,7 +206,7 @@ TEST_CASE("a HELLO with another schema hash is refused with SchemaMismatch", "[n
   b.node.poll();
   b.host.discard();
   const uint32_t their_schema = proto::kSchemaHash ^ 0x1;
-  const uint8_t seq = b.host.send(proto::Hello{proto::kProtocolVersion, their_schema, 5});
+  const uint8_t seq = b.host.send(proto::Hello{proto::kProtocolVersion, their_schema, 5, 0, {}});
   b.node.poll();
   const auto nack = b.host.take_one<proto::Nack>();
   CHECK(nack.ref_seq == seq);

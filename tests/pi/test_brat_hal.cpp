@@ -65,7 +65,7 @@ struct Rig {
     return out;
   }
   proto::Capabilities handshake() {
-    send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 0x1234u});
+    send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 0x1234u, 0, {}});
     poll();
     const auto caps = take<proto::Capabilities>();
     REQUIRE(caps.size() == 1);
@@ -288,7 +288,7 @@ TEST_CASE("every command of an e-stopped node that reads a broken SSC-32 is foll
   (void)rig.take<proto::Ack>();
   for (int round = 0; round < 2; ++round) {
     INFO("command " << round);
-    rig.send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 1u});  // a new host, still e-stopped
+    rig.send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 1u, 0, {}});  // a new host, still e-stopped
     rig.poll();
     REQUIRE(rig.node.state() == proto::NodeState::Estopped);
     REQUIRE(rig.take<proto::Fault>().empty());
@@ -308,7 +308,7 @@ TEST_CASE("every command of an e-stopped node that reads a broken SSC-32 is foll
 TEST_CASE("a missing MPU6050 is FAULT SensorMissing at session start", "[pi][hal]") {
   Rig rig;
   rig.bus.nack = true;
-  rig.send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 7u});
+  rig.send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 7u, 0, {}});
   rig.poll();
   CHECK(rig.take<proto::Capabilities>().size() == 1);
   const auto faults = rig.take<proto::Fault>();

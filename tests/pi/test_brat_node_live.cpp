@@ -308,7 +308,7 @@ TEST_CASE("brat-node serves a host over TCP with the SSC-32 on a pty and the MPU
   CHECK(err.find("MPU6050 on unix:" + mpu.path() + " ready") != std::string::npos);
 
   Host host(gaitlab::test::connect_loopback(port));
-  host.send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 99u});
+  host.send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, 99u, 0, {}});
   proto::Capabilities caps{};
   REQUIRE(host.receive(caps, 5s));
   CHECK(caps.nonce_echo == 99u);

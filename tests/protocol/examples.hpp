@@ -55,10 +55,10 @@ inline Capabilities mega_capabilities() {
 
 inline std::vector<Example> all() {
   std::vector<Example> v;
-  v.push_back(make_example("hello", 0, Hello{kProtocolVersion, kSchemaHash, kExampleNonce}));
+  v.push_back(make_example("hello", 0, Hello{kProtocolVersion, kSchemaHash, kExampleNonce, 0, {}}));
   v.push_back(make_example("capabilities", 0, mega_capabilities()));
   v.push_back(make_example("heartbeat", 1,
-                           Heartbeat{NodeState::Ready, FaultCode::None, 3, 0, 123456}));
+                           Heartbeat{NodeState::Ready, FaultCode::None, 3, 0, 123456, 0}));
   v.push_back(make_example("joint_command", 1,
                            JointCommand{CommandMode::RelativeSteps, 0, 6, {10, 0, 0, -10, 0, 0}}));
   v.push_back(make_example(
@@ -70,9 +70,9 @@ inline std::vector<Example> all() {
   v.push_back(make_example("ack", 3, Ack{7, MsgType::ClearEstop, Status::Ok}));
   v.push_back(make_example("nack", 0,
                            Nack{0, MsgType::Hello, Status::SchemaMismatch, kProtocolVersion,
-                                kProtocolVersion, kSchemaHash, kForeignSchema}));
+                                kProtocolVersion, kSchemaHash, kForeignSchema, 0, 0}));
   v.push_back(make_example("nack_busy", 4,
-                           Nack{5, MsgType::JointCommand, Status::Busy, 0, 0, 0, 0}));
+                           Nack{5, MsgType::JointCommand, Status::Busy, 0, 0, 0, 0, 0, 0}));
   v.push_back(make_example("estop", 6, Estop{1}));
   v.push_back(make_example("clear_estop", 7, ClearEstop{}));
   v.push_back(make_example("fault", 5, Fault{FaultCode::LinkTimeout, 260}));

@@ -40,12 +40,12 @@ constexpr int16_t kI16Max = std::numeric_limits<int16_t>::max();
 }  // namespace
 
 TEST_CASE("hello round-trips with zero bytes in its hash and nonce") {
-  const proto::Hello in{proto::kProtocolVersion, 0x00FF0000u, 0x00000001u};
+  const proto::Hello in{proto::kProtocolVersion, 0x00FF0000u, 0x00000001u, 0, {}};
   const auto out = round_trip(in, 0);
   CHECK(out.protocol_version == in.protocol_version);
   CHECK(out.schema_hash == in.schema_hash);
   CHECK(out.nonce == in.nonce);
-  const auto out2 = round_trip(proto::Hello{0xFF, 0xFFFFFFFFu, 0}, 255);
+  const auto out2 = round_trip(proto::Hello{0xFF, 0xFFFFFFFFu, 0, 0, {}}, 255);
   CHECK(out2.protocol_version == 0xFF);
   CHECK(out2.schema_hash == 0xFFFFFFFFu);
   CHECK(out2.nonce == 0u);
@@ -103,7 +103,7 @@ TEST_CASE("capabilities with no joints round-trip") {
 
 TEST_CASE("heartbeat round-trips with saturated counters") {
   const proto::Heartbeat in{proto::NodeState::Faulted, proto::FaultCode::Estop, 0xFFFF, 0x0100,
-                            0xFFFFFFFFu};
+                            0xFFFFFFFFu, 0};
   const auto out = round_trip(in, 200);
   CHECK(out.state == in.state);
   CHECK(out.last_fault == in.last_fault);
@@ -155,7 +155,7 @@ TEST_CASE("ack round-trips") {
 
 TEST_CASE("nack round-trips both versions and schemas and keeps an unknown ref type") {
   const proto::Nack in{255, static_cast<proto::MsgType>(0xEE), proto::Status::VersionMismatch, 1, 2,
-                       0x00000000u, 0x80000001u};
+                       0x00000000u, 0x80000001u, 0, 0};
   const auto out = round_trip(in, 5);
   CHECK(out.ref_seq == in.ref_seq);
   CHECK(static_cast<uint8_t>(out.ref_type) == 0xEE);
@@ -235,10 +235,10 @@ TEST_CASE("frame writer numbers frames and wraps after 255") {
 
 TEST_CASE("the encoder refuses an output buffer that is too small") {
   uint8_t buf[proto::kMaxWireFrame];
-  const size_t need = proto::encode_frame(proto::Hello{1, 2, 3}, 0, buf, sizeof buf);
+  const size_t need = proto::encode_frame(proto::Hello{1, 2, 3, 0, {}}, 0, buf, sizeof buf);
   REQUIRE(need > 0);
-  CHECK(proto::encode_frame(proto::Hello{1, 2, 3}, 0, buf, need - 1) == 0);
-  CHECK(proto::encode_frame(proto::Hello{1, 2, 3}, 0, buf, 0) == 0);
+  CHECK(proto::encode_frame(proto::Hello{1, 2, 3, 0, {}}, 0, buf, need - 1) == 0);
+  CHECK(proto::encode_frame(proto::Hello{1, 2, 3, 0, {}}, 0, buf, 0) == 0);
   const uint8_t big[proto::kMaxPayload + 1] = {};
   CHECK(proto::encode_frame_raw(proto::MsgType::Heartbeat, 0, 0, big, sizeof big, buf,
                                 sizeof buf) == 0);

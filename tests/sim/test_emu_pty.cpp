@@ -110,7 +110,7 @@ TEST_CASE("gaitlab-emu listens on a pty, heartbeats, answers HELLO across reopen
     uint8_t hello[proto::kMaxWireFrame];
     proto::FrameWriter writer;
     const size_t hello_len = writer.write(
-        proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, static_cast<uint32_t>(77 + session)},
+        proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, static_cast<uint32_t>(77 + session), 0, {}},
         hello, sizeof hello);
     bool hello_sent = false;
     const auto deadline = Clock::now() + std::chrono::seconds(5);

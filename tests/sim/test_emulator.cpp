@@ -44,7 +44,7 @@ struct Host {
     return false;
   }
   void handshake(uint32_t nonce) {
-    send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, nonce});
+    send(proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, nonce, 0, {}});
     drain();
   }
 };
