@@ -118,7 +118,12 @@ void Node::handle_hello(const Frame& frame) {
   proto::Hello hello;
   const bool decoded = proto::decode_frame(frame, hello);
   if (frame.header.version != proto::kProtocolVersion) {
-    refuse_hello(frame.header.version, decoded ? hello.schema_hash : 0, Status::VersionMismatch,
+    // protocol_version and schema_hash open HELLO in every version: a host whose HELLO is laid
+    // out otherwise (version 1's was 9 bytes) is still told which schema each side runs.
+    proto::Reader prefix(frame.payload, frame.header.len);
+    (void)prefix.u8();
+    const uint32_t host_schema = prefix.u32();
+    refuse_hello(frame.header.version, prefix.ok() ? host_schema : 0, Status::VersionMismatch,
                  frame);
     return;
   }
@@ -372,6 +377,7 @@ void Node::maybe_send_heartbeat(uint32_t now_us) {
   hb.bad_frames = bad_frames();
   hb.rx_overruns = hal_.serial_overruns();
   hb.uptime_ms = uptime_ms_;
+  hb.challenge = 0;
   send(hb);
 
   // The tilt limit also guards a robot that is idle or in a long move, not only at samples.
@@ -474,6 +480,8 @@ void Node::send_nack(uint8_t ref_seq, MsgType ref_type, Status status, uint8_t h
   nack.host_version = host_version;
   nack.board_schema = proto::kSchemaHash;
   nack.host_schema = host_schema;
+  nack.owner_addr = 0;  // only brat-node's TCP front end, which knows the owner, refuses with InUse
+  nack.owner_port = 0;
   send(nack);
 }
 

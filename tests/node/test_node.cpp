@@ -169,20 +169,36 @@ TEST_CASE("a HELLO of another protocol version is refused naming both versions",
   b.node.poll();
   b.host.discard();
 
+  const uint32_t their_schema = 0xA1B2C3D4;
   SECTION("in the frame header") {
-    // A version-2 host: its HELLO payload happens to keep the v1 layout.
-    std::vector<uint8_t> payload{2, 0, 0, 0, 0, 1, 0, 0, 0};
-    const uint32_t their_schema = 0xA1B2C3D4;
+    // A version-3 host whose HELLO payload happens to keep this version's 18-byte layout.
+    const uint8_t foreign = proto::kProtocolVersion + 1;
+    std::vector<uint8_t> payload(18, 0);
+    payload[0] = foreign;
     for (int i = 0; i < 4; ++i) payload[1 + i] = static_cast<uint8_t>(their_schema >> (8 * i));
-    b.host.send_with_version(2, MsgType::Hello, 77, payload);
+    b.host.send_with_version(foreign, MsgType::Hello, 77, payload);
     b.node.poll();
     const auto nack = b.host.take_one<proto::Nack>();
     CHECK(nack.ref_seq == 77);
     CHECK(nack.ref_type == MsgType::Hello);
     CHECK(nack.status == Status::VersionMismatch);
     CHECK(nack.board_version == proto::kProtocolVersion);
-    CHECK(nack.host_version == 2);
+    CHECK(nack.host_version == foreign);
     CHECK(nack.board_schema == proto::kSchemaHash);
+    CHECK(nack.host_schema == their_schema);
+    CHECK(nack.owner_addr == 0);
+    CHECK(nack.owner_port == 0);
+  }
+  SECTION("from a version-1 host, whose 9-byte HELLO does not decode as ours") {
+    std::vector<uint8_t> payload{1, 0, 0, 0, 0, 0x34, 0x12, 0, 0};
+    for (int i = 0; i < 4; ++i) payload[1 + i] = static_cast<uint8_t>(their_schema >> (8 * i));
+    b.host.send_with_version(1, MsgType::Hello, 9, payload);
+    b.node.poll();
+    const auto nack = b.host.take_one<proto::Nack>();
+    CHECK(nack.ref_seq == 9);
+    CHECK(nack.status == Status::VersionMismatch);
+    CHECK(nack.host_version == 1);
+    // protocol_version and schema_hash keep their offsets in every version.
     CHECK(nack.host_schema == their_schema);
   }
   SECTION("in the HELLO payload") {
@@ -602,7 +618,7 @@ TEST_CASE("frames of another protocol version other than HELLO are dropped and c
           "[node]") {
   Bench b;
   b.handshake();
-  b.host.send_with_version(2, MsgType::ConfigGet, 3, {1});
+  b.host.send_with_version(proto::kProtocolVersion + 1, MsgType::ConfigGet, 3, {1});
   b.run_ms(1, true);
   CHECK(b.host.take<proto::ConfigValue>().empty());
   CHECK(b.host.take<proto::Nack>().empty());

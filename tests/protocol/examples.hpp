@@ -76,7 +76,7 @@ inline std::vector<Example> all() {
   v.push_back(make_example("estop", 6, Estop{1}));
   v.push_back(make_example("clear_estop", 7, ClearEstop{}));
   v.push_back(make_example("fault", 5, Fault{FaultCode::LinkTimeout, 260}));
-  v.push_back(make_example("config_set", 8, ConfigSet{ConfigKey::HeartbeatTimeoutMs, 500}));
+  v.push_back(make_example("config_set", 8, ConfigSet{ConfigKey::HeartbeatTimeoutMs, 200}));
   v.push_back(make_example("config_get", 9, ConfigGet{ConfigKey::StepRateHz}));
   v.push_back(make_example("config_value", 6, ConfigValue{ConfigKey::StepRateHz, Status::Ok, 500}));
   return v;

@@ -133,7 +133,17 @@ TEST_CASE("the documented schema hash and crc seeds match the code") {
 
 namespace {
 
+// A scalar ("u16") or a fixed-size array of one ("u8[8]": eight u8s, one field in the table).
 size_t field_size(const std::string& type) {
+  const size_t bracket = type.find('[');
+  if (bracket != std::string::npos) {
+    const std::string count = type.substr(bracket + 1, type.size() - bracket - 2);
+    INFO("field type " << type);
+    REQUIRE(type.back() == ']');
+    REQUIRE(!count.empty());
+    REQUIRE(count.find_first_not_of("0123456789") == std::string::npos);
+    return field_size(type.substr(0, bracket)) * std::stoul(count);
+  }
   if (type == "u8" || type == "i8") return 1;
   if (type == "u16" || type == "i16") return 2;
   if (type == "u32" || type == "i32") return 4;
@@ -149,7 +159,7 @@ TEST_CASE("the documented field tables match the schema of every message") {
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string doc = ss.str();
-  const std::regex row(R"(\n\| (\d+) \| ([ui]\d+) \| `(\w+)` \|)");
+  const std::regex row(R"(\n\| (\d+) \| ([ui]\d+(?:\[\d+\])?) \| `(\w+)` \|)");
   for (uint8_t t = 1; t < proto::kMsgTypeCount; ++t) {
     const std::string name = proto::msg_type_name(static_cast<proto::MsgType>(t));
     INFO("message " << name);

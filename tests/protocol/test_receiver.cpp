@@ -255,16 +255,22 @@ TEST_CASE("a peer with a different definition of a message is rejected by the cr
 }
 
 TEST_CASE("a frame of another protocol version is delivered with its version") {
-  const Bytes payload{2, 0xEF, 0xBE, 0xAD, 0xDE, 1, 2, 3, 4};
+  // A version-3 host whose HELLO keeps this version's 18-byte layout.
+  constexpr uint8_t kForeign = proto::kProtocolVersion + 1;
+  Bytes payload{kForeign, 0xEF, 0xBE, 0xAD, 0xDE, 1, 2, 3, 4, proto::kHelloTakeOver};
+  payload.resize(10 + proto::kHelloAuthSize, 0x5A);
   proto::FrameReceiver rx;
   const auto frames = feed(rx, proto::test::stuff(proto::test::raw_frame(
-                                   2, 1, 0, 9, payload, proto::crc_seed(proto::MsgType::Hello))));
+                                   kForeign, 1, 0, static_cast<uint8_t>(payload.size()), payload,
+                                   proto::crc_seed(proto::MsgType::Hello))));
   REQUIRE(frames.size() == 1);
-  CHECK(frames[0].header.version == 2);
+  CHECK(frames[0].header.version == kForeign);
   proto::Hello hello{};
   REQUIRE(proto::decode_frame(frames[0], hello));
-  CHECK(hello.protocol_version == 2);
+  CHECK(hello.protocol_version == kForeign);
   CHECK(hello.schema_hash == 0xDEADBEEFu);
+  CHECK(hello.flags == proto::kHelloTakeOver);
+  CHECK(hello.auth[7] == 0x5A);
 }
 
 TEST_CASE("a valid frame whose payload does not fit its message is delivered but not decoded") {
