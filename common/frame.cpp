@@ -10,7 +10,9 @@ uint16_t RxCounters::bad_frames() const {
 }
 
 uint16_t frame_crc(const uint8_t* header_and_payload, size_t len, MsgType type) {
-  const uint16_t seeded = crc16_update(kCrcInit, crc_seed(type));
+  const uint8_t t = static_cast<uint8_t>(type);
+  const uint8_t seed = t < kMsgTypeCount ? kCrcSeeds.seed[t] : 0;  // crc_seed()'s 0 for unknowns
+  const uint16_t seeded = crc16_update(kCrcInit, seed);
   return crc16(header_and_payload, len, seeded);
 }
 

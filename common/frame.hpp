@@ -35,7 +35,8 @@ struct Frame {
   uint8_t payload[kMaxPayload];
 };
 
-// Seeds the CRC with the type's schema byte, then covers header and payload.
+// Seeds the CRC with the type's schema byte (kCrcSeeds, a compile-time table), then covers header
+// and payload.
 uint16_t frame_crc(const uint8_t* header_and_payload, size_t len, MsgType type);
 
 // Builds one wire frame (stuffed, delimiter included) from a raw payload. Returns its length, or 0

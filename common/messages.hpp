@@ -251,6 +251,20 @@ constexpr uint8_t crc_seed(MsgType type) {
   return static_cast<uint8_t>(h ^ (h >> 8) ^ (h >> 16) ^ (h >> 24));
 }
 
+// crc_seed() for every type id, evaluated by the compiler. frame_crc() looks seeds up here: calling
+// crc_seed() with a type known only at run time made the ATmega2560 hash a schema line on every
+// frame (16 300 cycles, 1 ms, for a SENSOR_SAMPLE) and kept all of kMessageSchema in SRAM. The
+// constexpr variable forces compile-time evaluation, so only these 14 bytes reach the board.
+struct CrcSeedTable {
+  uint8_t seed[kMsgTypeCount];
+};
+constexpr CrcSeedTable make_crc_seed_table() {
+  CrcSeedTable table{};
+  for (uint8_t t = 0; t < kMsgTypeCount; ++t) table.seed[t] = crc_seed(static_cast<MsgType>(t));
+  return table;
+}
+constexpr CrcSeedTable kCrcSeeds = make_crc_seed_table();
+
 constexpr bool is_known_type(uint8_t t) { return t >= 1 && t < kMsgTypeCount; }
 
 const char* msg_type_name(MsgType type);

@@ -19,7 +19,8 @@ if(GAITLAB_AVR)
   # The hex is what avrdude flashes; the size check fails the build past the budget (issue 3).
   add_custom_command(TARGET gaitlab-mega.elf POST_BUILD
     COMMAND ${AVR_OBJCOPY} -O ihex -R .eeprom -R .mmcu ${_elf} ${_hex}
-    COMMAND ${CMAKE_COMMAND} -DAVR_SIZE=${AVR_SIZE} -DELF=${_elf} -DFLASH_BUDGET=32768
+    COMMAND ${CMAKE_COMMAND} -DAVR_SIZE=${AVR_SIZE} -DAVR_OBJCOPY=${AVR_OBJCOPY} -DELF=${_elf}
+            -DFLASH_BUDGET=32768
             -DRAM_BUDGET=4096 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_size.cmake
     BYPRODUCTS ${_hex}
     COMMENT "gaitlab-mega.hex and the flash/RAM budget check"

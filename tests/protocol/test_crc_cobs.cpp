@@ -86,6 +86,25 @@ TEST_CASE("frame crc is the plain crc over the seed byte then header and payload
   }
 }
 
+// The board looks seeds up in kCrcSeeds; the table must be what crc_seed() says, computed by the
+// compiler (a static_assert fails to compile if it were not a constant expression).
+static_assert(proto::kCrcSeeds.seed[static_cast<uint8_t>(proto::MsgType::SensorSample)] ==
+                  proto::crc_seed(proto::MsgType::SensorSample),
+              "kCrcSeeds is evaluated at compile time");
+
+TEST_CASE("the compile-time crc seed table equals crc_seed for every type id") {
+  for (uint8_t t = 0; t < proto::kMsgTypeCount; ++t) {
+    INFO("type " << int(t));
+    CHECK(proto::kCrcSeeds.seed[t] == proto::crc_seed(static_cast<proto::MsgType>(t)));
+  }
+  // Past the table frame_crc seeds with crc_seed()'s 0, as for type 0.
+  const Bytes body{2, 200, 0, 0, 0};
+  const auto beyond = static_cast<proto::MsgType>(proto::kMsgTypeCount);
+  CHECK(proto::crc_seed(beyond) == 0);
+  CHECK(proto::frame_crc(body.data(), body.size(), beyond) ==
+        proto::frame_crc(body.data(), body.size(), static_cast<proto::MsgType>(0)));
+}
+
 TEST_CASE("every message type has its own crc seed") {
   std::set<uint8_t> seeds;
   for (uint8_t t = 1; t < proto::kMsgTypeCount; ++t) {
