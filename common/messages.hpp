@@ -76,7 +76,8 @@ enum class FaultCode : uint8_t {
 };
 
 enum class ConfigKey : uint8_t {
-  HeartbeatTimeoutMs = 1,  // 50..5000, default 250
+  HeartbeatTimeoutMs = 1,  // 50..300 ms (a bound, so motors stop <= 300 ms after the host falls
+                           // silent); every accepted HELLO restores the board's default (250)
   StepRateHz = 2,          // stepper rate limit, steps per second
   HoldCoils = 3,           // 0 = release coils when idle, 1 = hold
   TiltLimitDeg = 4,        // 0 = off, 1..90

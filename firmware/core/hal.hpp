@@ -51,6 +51,10 @@ class Hal {
     return true;
   }
 
+  // What the node puts in every HEARTBEAT's challenge: the value the next HELLO's auth must answer
+  // (brat-node with a shared secret). Boards without a secret keep 0.
+  virtual uint32_t link_challenge() { return 0; }
+
   virtual void on_event(Event event, uint16_t detail) {
     (void)event;
     (void)detail;

@@ -34,7 +34,7 @@ bool mode_fits(CommandMode mode, JointKind kind) {
 }  // namespace
 
 Node::Node(Hal& hal, const BoardInfo& info, const NodeConfig& config)
-    : hal_(hal), info_(info), config_(config) {
+    : hal_(hal), info_(info), config_(config), defaults_(config) {
   if (info_.joint_count > proto::kMaxJoints) info_.joint_count = proto::kMaxJoints;
   if (info_.up_axis > 2) info_.up_axis = 2;
   set_tilt_limit(config_.tilt_limit_deg);
@@ -44,12 +44,12 @@ uint16_t Node::bad_frames() const {
   return saturate_u16(static_cast<uint32_t>(rx_.counters().bad_frames()) + dropped_frames_);
 }
 
-void Node::poll() {
+bool Node::poll() {
   if (!started_) {
     started_ = true;
     uptime_tick_us_ = hal_.micros();
   }
-  receive();
+  const bool more = receive();
   // Read the clock only after the frames are handled: a frame stamps last_rx_us_ with a later
   // reading, and an earlier `now` would make (now - last_rx_us_) wrap to a huge silence.
   const uint32_t now_us = hal_.micros();
@@ -57,13 +57,15 @@ void Node::poll() {
   check_watchdog(now_us);
   maybe_send_heartbeat(now_us);
   maybe_finish_command(now_us);
+  return more;
 }
 
-void Node::receive() {
+bool Node::receive() {
   uint8_t chunk[kRxChunk];
-  for (;;) {
+  for (size_t taken = 0; taken < kRxBytesPerPoll;) {
     const size_t n = hal_.serial_read(chunk, sizeof chunk);
-    if (n == 0) break;
+    if (n == 0) return false;
+    taken += n;
     for (size_t i = 0; i < n && i < sizeof chunk; ++i) {
       if (rx_.push(chunk[i])) handle_frame(rx_.frame());
       const uint16_t bad = bad_frames();
@@ -73,6 +75,7 @@ void Node::receive() {
       }
     }
   }
+  return true;
 }
 
 void Node::handle_frame(const Frame& frame) {
@@ -142,6 +145,7 @@ void Node::handle_hello(const Frame& frame) {
   // A HELLO during a session is a host reconnecting: any command in flight is abandoned.
   if (in_session()) stop_motors();
   state_ = estop_latched_ ? NodeState::Estopped : NodeState::Ready;
+  start_session_config();
 
   proto::Capabilities caps;
   caps.protocol_version = proto::kProtocolVersion;
@@ -161,6 +165,37 @@ void Node::handle_hello(const Frame& frame) {
   hal_.on_event(Event::SessionStarted, 0);
 }
 
+void Node::start_session_config() {
+  // A setting must not outlive the host that chose it: a 5 s watchdog left behind by one client
+  // kept the motors on for 5 s after the next one died.
+  config_.heartbeat_timeout_ms = defaults_.heartbeat_timeout_ms;
+  set_tilt_limit(defaults_.tilt_limit_deg);
+  // The board acts on these itself; config_ keeps what it really runs if it cannot go back.
+  if (config_.step_rate_hz != defaults_.step_rate_hz &&
+      hal_.apply_config(proto::ConfigKey::StepRateHz, defaults_.step_rate_hz)) {
+    config_.step_rate_hz = defaults_.step_rate_hz;
+  }
+  if (config_.hold_coils != defaults_.hold_coils &&
+      hal_.apply_config(proto::ConfigKey::HoldCoils, defaults_.hold_coils)) {
+    config_.hold_coils = defaults_.hold_coils;
+  }
+}
+
+void Node::replay_command_reply(uint8_t seq) {
+  // Still executing: its one SENSOR_SAMPLE is on the way, and a second reply (or a Busy NACK)
+  // would be a reply to nothing the host is waiting for.
+  if (state_ == NodeState::Executing) return;
+  if (executed_faulted_) {
+    send_nack(seq, MsgType::JointCommand, Status::Faulted, proto::kProtocolVersion, 0);
+    return;
+  }
+  command_seq_ = seq;
+  int16_t accel[3];
+  // Moved is measured again: nothing but an executed command moves the joints, so positions_before_
+  // still holds where this one started.
+  (void)send_sample(executed_flags_, true, accel);
+}
+
 void Node::handle_joint_command(const Frame& frame) {
   const uint8_t seq = frame.header.seq;
   proto::JointCommand cmd;
@@ -178,6 +213,11 @@ void Node::handle_joint_command(const Frame& frame) {
       send_nack(seq, MsgType::JointCommand, Status::BadMode, frame.header.version, 0);
       return;
     }
+  }
+  if ((frame.header.flags & proto::kFlagRetransmit) != 0 && executed_any_ &&
+      seq == executed_seq_) {
+    replay_command_reply(seq);
+    return;
   }
   if (state_ == NodeState::Executing) {
     send_nack(seq, MsgType::JointCommand, Status::Busy, frame.header.version, 0);
@@ -218,6 +258,10 @@ void Node::handle_joint_command(const Frame& frame) {
   command_duration_ms_ = cmd.duration_ms;
   command_start_us_ = hal_.micros();
   state_ = NodeState::Executing;
+  executed_any_ = true;
+  executed_seq_ = seq;
+  executed_flags_ = pending_flags_;
+  executed_faulted_ = false;
   hal_.joints_move(targets, n, cmd.duration_ms);
 }
 
@@ -229,7 +273,8 @@ void Node::handle_estop(const Frame& frame) {
   if (state_ == NodeState::Executing) {
     // The command in flight still gets its one reply.
     int16_t accel[3];
-    (void)send_sample(static_cast<uint8_t>(pending_flags_ | proto::kSampleEstopped), true, accel);
+    executed_flags_ = static_cast<uint8_t>(pending_flags_ | proto::kSampleEstopped);
+    (void)send_sample(executed_flags_, true, accel);
   }
   state_ = NodeState::Estopped;
   estop_latched_ = true;
@@ -377,7 +422,7 @@ void Node::maybe_send_heartbeat(uint32_t now_us) {
   hb.bad_frames = bad_frames();
   hb.rx_overruns = hal_.serial_overruns();
   hb.uptime_ms = uptime_ms_;
-  hb.challenge = 0;
+  hb.challenge = hal_.link_challenge();
   send(hb);
 
   // The tilt limit also guards a robot that is idle or in a long move, not only at samples.
@@ -447,6 +492,7 @@ void Node::raise_fault(FaultCode code, uint16_t detail) {
   send(fault);
   // The interrupted command still gets its one reply.
   if (was_executing) {
+    executed_faulted_ = true;
     send_nack(command_seq_, MsgType::JointCommand, Status::Faulted, proto::kProtocolVersion, 0);
   }
   hal_.on_event(Event::Fault, static_cast<uint16_t>(code));

@@ -7,6 +7,8 @@
 namespace gaitlab {
 namespace node {
 
+// The board's defaults. Every accepted HELLO starts its session from them again, whatever a previous
+// host configured (docs/protocol.md, "Configuration").
 struct NodeConfig {
   uint16_t heartbeat_timeout_ms = 250;  // no valid frame for this long => motors off, FAULT
   uint16_t heartbeat_period_ms = 100;   // how often the node sends HEARTBEAT
@@ -15,21 +17,32 @@ struct NodeConfig {
   int32_t hold_coils = 0;
 };
 
-// Accepted ranges of CONFIG_SET values (docs/protocol.md, "Configuration").
+// Accepted ranges of CONFIG_SET values (docs/protocol.md, "Configuration"). The watchdog's upper
+// bound is the safety promise: whatever a host configures, the motors stop at most 300 ms after it
+// falls silent.
 constexpr int32_t kMinHeartbeatTimeoutMs = 50;
-constexpr int32_t kMaxHeartbeatTimeoutMs = 5000;
+constexpr int32_t kMaxHeartbeatTimeoutMs = 300;
 constexpr int32_t kMinStepRateHz = 1;
 constexpr int32_t kMaxStepRateHz = 2000;
 constexpr int32_t kMaxTiltLimitDeg = 90;
 
 // Serial bytes taken per serial_read call: small enough for the AVR stack.
 constexpr size_t kRxChunk = 32;
+// Serial bytes one poll() takes at most. Reading until the board has no more never returns under a
+// stream at line rate that the node serves more slowly than it arrives (a HELLO flood: every HELLO
+// costs a CAPABILITIES), and the Mega's main loop, which kicks the hardware watchdog, stopped coming
+// round (WDRF resets). 128 bytes are more than the largest wire frame (105) and 5 ms of line at
+// 250000 baud; what waits longer is dropped where it is buffered and counted there (the UART ring's
+// overruns, then the receiver's bad frames).
+constexpr size_t kRxBytesPerPoll = 4 * kRxChunk;
 
 class Node {
  public:
   Node(Hal& hal, const BoardInfo& info, const NodeConfig& config = NodeConfig());
 
-  void poll();
+  // Returns true when it stopped at kRxBytesPerPoll with input possibly left: a caller that would
+  // block waiting for input (brat-node's poll(2)) should call again at once.
+  bool poll();
 
   proto::NodeState state() const { return state_; }
   const proto::RxCounters& rx_counters() const { return rx_.counters(); }
@@ -49,7 +62,9 @@ class Node {
 
  private:
   bool in_session() const { return state_ != proto::NodeState::NoSession; }
-  void receive();
+  bool receive();
+  void start_session_config();
+  void replay_command_reply(uint8_t seq);
   void handle_frame(const proto::Frame& frame);
   void handle_hello(const proto::Frame& frame);
   void handle_joint_command(const proto::Frame& frame);
@@ -79,6 +94,7 @@ class Node {
   Hal& hal_;
   BoardInfo info_;
   NodeConfig config_;
+  NodeConfig defaults_;
   proto::FrameReceiver rx_;
   proto::FrameWriter tx_;
   proto::NodeState state_ = proto::NodeState::NoSession;
@@ -98,6 +114,14 @@ class Node {
   uint32_t command_start_us_ = 0;
   uint16_t command_duration_ms_ = 0;
   int16_t positions_before_[proto::kMaxJoints] = {};
+  // The last JOINT_COMMAND this node executed since power-up, across sessions, so that a
+  // retransmission of it (kFlagRetransmit, same seq) is answered instead of run again:
+  // executed_flags_ are its reply's Clamped/Estopped flags (Moved is measured again against
+  // positions_before_, which only an executed command overwrites).
+  bool executed_any_ = false;
+  uint8_t executed_seq_ = 0;
+  uint8_t executed_flags_ = 0;
+  bool executed_faulted_ = false;  // a fault interrupted it; its reply was NACK Faulted
   uint16_t reported_bad_frames_ = 0;
   uint16_t dropped_frames_ = 0;
   uint16_t tx_short_writes_ = 0;

@@ -197,10 +197,10 @@ TEST_CASE("config round-trips through the real node and a bad value is refused",
   auto session = Session::open(gaitlab::host::open_transport(bench.name), quick_options());
   const int32_t before = session->config_get(proto::ConfigKey::HeartbeatTimeoutMs);
   CHECK(before == session->capabilities().heartbeat_timeout_ms);
-  CHECK(session->config_set(proto::ConfigKey::HeartbeatTimeoutMs, before + 100) == before + 100);
-  CHECK(session->config_get(proto::ConfigKey::HeartbeatTimeoutMs) == before + 100);
+  CHECK(session->config_set(proto::ConfigKey::HeartbeatTimeoutMs, before + 50) == before + 50);
+  CHECK(session->config_get(proto::ConfigKey::HeartbeatTimeoutMs) == before + 50);
   CHECK_THROWS_AS(session->config_set(proto::ConfigKey::HeartbeatTimeoutMs, 1), LinkError);
-  CHECK(session->config_get(proto::ConfigKey::HeartbeatTimeoutMs) == before + 100);
+  CHECK(session->config_get(proto::ConfigKey::HeartbeatTimeoutMs) == before + 50);
 }
 
 TEST_CASE("a node that restarts mid-session gets a new handshake and the command succeeds",

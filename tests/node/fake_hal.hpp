@@ -27,10 +27,18 @@ class FakeHal final : public Hal {
   // --- serial ---
   size_t serial_read(uint8_t* buf, size_t cap) override {
     largest_read_cap = std::max(largest_read_cap, cap);
-    const size_t n = std::min(cap, to_node.size());
+    size_t n = std::min(cap, to_node.size());
     for (size_t i = 0; i < n; ++i) {
       buf[i] = to_node.front();
       to_node.pop_front();
+    }
+    // Then a line that never goes quiet: `endless` over and over, as a flood at line rate looks
+    // to a node that reads faster than the UART fills. It does end after endless_limit bytes, so a
+    // node that reads until the line is idle fails a test instead of hanging it.
+    for (; n < cap && !endless.empty() && bytes_read < endless_limit; ++n) {
+      buf[n] = endless[endless_pos_];
+      endless_pos_ = (endless_pos_ + 1) % endless.size();
+      ++bytes_read;
     }
     return n;
   }
@@ -39,6 +47,7 @@ class FakeHal final : public Hal {
     return len;
   }
   uint16_t serial_overruns() override { return overruns; }
+  uint32_t link_challenge() override { return challenge; }
 
   // --- joints ---
   void joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) override {
@@ -101,6 +110,10 @@ class FakeHal final : public Hal {
   std::vector<uint8_t> from_node;
   size_t largest_read_cap = 0;
   uint16_t overruns = 0;
+  uint32_t challenge = 0;
+  std::vector<uint8_t> endless;
+  size_t bytes_read = 0;  // from `endless`
+  size_t endless_limit = 10'000'000;
 
   std::array<int16_t, proto::kMaxJoints> position{};
   std::array<int16_t, proto::kMaxJoints> target{};
@@ -138,6 +151,7 @@ class FakeHal final : public Hal {
 
   uint32_t now_us_;
   std::array<int64_t, proto::kMaxJoints> budget_us_{};
+  size_t endless_pos_ = 0;
 };
 
 }  // namespace gaitlab::node::test

@@ -26,6 +26,25 @@ class HostPeer {
     return seq;
   }
 
+  // Queues `msg` again under an earlier frame's `seq`, with header `flags` (kFlagRetransmit): what a
+  // host sends when the reply to that frame did not come.
+  template <typename T>
+  void resend(const T& msg, uint8_t seq, uint8_t flags = proto::kFlagRetransmit) {
+    uint8_t buf[proto::kMaxWireFrame];
+    const size_t n = proto::encode_frame(msg, seq, buf, sizeof buf, flags);
+    REQUIRE(n > 0);
+    hal_.to_node.insert(hal_.to_node.end(), buf, buf + n);
+  }
+
+  // One frame's wire bytes, not queued (for FakeHal::endless).
+  template <typename T>
+  static std::vector<uint8_t> wire(const T& msg, uint8_t seq = 0) {
+    uint8_t buf[proto::kMaxWireFrame];
+    const size_t n = proto::encode_frame(msg, seq, buf, sizeof buf);
+    REQUIRE(n > 0);
+    return std::vector<uint8_t>(buf, buf + n);
+  }
+
   // A frame as a host of another protocol version would build it (frame.hpp always writes ours).
   void send_with_version(uint8_t version, proto::MsgType type, uint8_t seq,
                          const std::vector<uint8_t>& payload) {

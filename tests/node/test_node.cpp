@@ -7,9 +7,7 @@
 #include <numbers>
 #include <vector>
 
-#include "firmware/core/node.hpp"
-#include "tests/node/fake_hal.hpp"
-#include "tests/node/host_peer.hpp"
+#include "tests/node/bench.hpp"
 
 namespace gaitlab::node::test {
 namespace {
@@ -17,103 +15,6 @@ namespace {
 using proto::MsgType;
 using proto::NodeState;
 using proto::Status;
-
-constexpr int16_t kStepLimit = 1024;
-constexpr uint16_t kLsbPerG = 256;
-
-BoardInfo stepper_board(uint8_t joints = 6) {
-  BoardInfo info{};
-  info.robot = proto::RobotKind::Mega;
-  info.fw_major = 1;
-  info.fw_minor = 2;
-  info.fw_patch = 3;
-  info.reset_cause = 0x02;
-  info.sensor = proto::SensorKind::Adxl345;
-  info.accel_lsb_per_g = kLsbPerG;
-  info.up_axis = 2;
-  info.up_sign = 1;
-  info.joint_count = joints;
-  for (uint8_t i = 0; i < joints; ++i) {
-    info.joints[i] = {proto::JointKind::StepperSteps, static_cast<int16_t>(-kStepLimit),
-                      kStepLimit};
-  }
-  return info;
-}
-
-BoardInfo servo_board() {
-  BoardInfo info = stepper_board();
-  info.robot = proto::RobotKind::Brat;
-  info.sensor = proto::SensorKind::Mpu6050;
-  for (uint8_t i = 0; i < info.joint_count; ++i) {
-    info.joints[i] = {proto::JointKind::ServoMicros, 500, 2500};
-  }
-  return info;
-}
-
-proto::Hello good_hello(uint32_t nonce = 0x12345678) {
-  return proto::Hello{proto::kProtocolVersion, proto::kSchemaHash, nonce, 0, {}};
-}
-
-proto::JointCommand command(proto::CommandMode mode, std::vector<int16_t> targets,
-                            uint16_t duration_ms = 0) {
-  proto::JointCommand cmd{};
-  cmd.mode = mode;
-  cmd.duration_ms = duration_ms;
-  cmd.count = static_cast<uint8_t>(targets.size());
-  for (size_t i = 0; i < targets.size(); ++i) cmd.targets[i] = targets[i];
-  return cmd;
-}
-
-proto::JointCommand relative(std::vector<int16_t> deltas, uint16_t duration_ms = 0) {
-  return command(proto::CommandMode::RelativeSteps, std::move(deltas), duration_ms);
-}
-
-struct Bench {
-  explicit Bench(const BoardInfo& board = stepper_board(), const NodeConfig& config = NodeConfig(),
-                 uint32_t start_us = 0)
-      : hal(start_us), info(board), node(hal, info, config), host(hal) {}
-
-  // One poll per simulated millisecond; with host_heartbeats the host speaks every 100 ms.
-  void run_ms(uint32_t ms, bool host_heartbeats) {
-    for (uint32_t i = 0; i < ms; ++i) {
-      if (host_heartbeats && (elapsed_ms_ % 100) == 0) host.send(heartbeat());
-      hal.advance_ms(1);
-      ++elapsed_ms_;
-      node.poll();
-    }
-  }
-
-  // Polls until `done` holds or `limit_ms` of simulated time have passed; returns the time taken.
-  template <typename Pred>
-  uint32_t run_until(Pred done, uint32_t limit_ms, bool host_heartbeats = true) {
-    for (uint32_t t = 0; t < limit_ms; ++t) {
-      if (done()) return t;
-      run_ms(1, host_heartbeats);
-    }
-    FAIL("condition not reached within " << limit_ms << " ms");
-    return limit_ms;
-  }
-
-  proto::Capabilities handshake(uint32_t nonce = 0x12345678) {
-    host.send(good_hello(nonce));
-    node.poll();
-    const auto caps = host.take_one<proto::Capabilities>();
-    host.discard();
-    return caps;
-  }
-
-  static proto::Heartbeat heartbeat() {
-    return proto::Heartbeat{NodeState::NoSession, proto::FaultCode::None, 0, 0, 0, 0};
-  }
-
-  FakeHal hal;
-  BoardInfo info;
-  Node node;
-  HostPeer host;
-
- private:
-  uint32_t elapsed_ms_ = 0;
-};
 
 TEST_CASE("node heartbeats before any HELLO", "[node]") {
   Bench b;
@@ -640,73 +541,6 @@ TEST_CASE("a message type the node does not take gets NACK UnknownType", "[node]
   CHECK(nack.status == Status::UnknownType);
 }
 
-proto::ConfigValue config_round_trip(Bench& b, const proto::ConfigSet& set) {
-  b.host.send(set);
-  b.node.poll();
-  return b.host.take_one<proto::ConfigValue>();
-}
-
-proto::ConfigValue config_get(Bench& b, proto::ConfigKey key) {
-  b.host.send(proto::ConfigGet{key});
-  b.node.poll();
-  return b.host.take_one<proto::ConfigValue>();
-}
-
-TEST_CASE("config set and get check values and keys", "[node]") {
-  using proto::ConfigKey;
-  Bench b;
-  b.handshake();
-
-  auto v = config_get(b, ConfigKey::HeartbeatTimeoutMs);
-  CHECK(v.status == Status::Ok);
-  CHECK(v.value == 250);
-
-  v = config_round_trip(b, {ConfigKey::HeartbeatTimeoutMs, 500});
-  CHECK(v.status == Status::Ok);
-  CHECK(v.value == 500);
-  CHECK(b.node.config().heartbeat_timeout_ms == 500);
-
-  v = config_round_trip(b, {ConfigKey::HeartbeatTimeoutMs, 49});
-  CHECK(v.status == Status::BadValue);
-  CHECK(v.value == 500);
-  v = config_round_trip(b, {ConfigKey::HeartbeatTimeoutMs, 5001});
-  CHECK(v.status == Status::BadValue);
-
-  v = config_round_trip(b, {ConfigKey::StepRateHz, 2000});
-  CHECK(v.status == Status::Ok);
-  REQUIRE(!b.hal.applied.empty());
-  CHECK(b.hal.applied.back() == std::make_pair(ConfigKey::StepRateHz, int32_t{2000}));
-  v = config_round_trip(b, {ConfigKey::StepRateHz, 0});
-  CHECK(v.status == Status::BadValue);
-  CHECK(v.value == 2000);
-  b.hal.accept_config = false;
-  v = config_round_trip(b, {ConfigKey::StepRateHz, 800});
-  CHECK(v.status == Status::BadValue);
-  CHECK(v.value == 2000);
-  b.hal.accept_config = true;
-
-  CHECK(config_round_trip(b, {ConfigKey::HoldCoils, 1}).status == Status::Ok);
-  CHECK(config_get(b, ConfigKey::HoldCoils).value == 1);
-  CHECK(config_round_trip(b, {ConfigKey::HoldCoils, 2}).status == Status::BadValue);
-  CHECK(config_round_trip(b, {ConfigKey::TiltLimitDeg, 90}).status == Status::Ok);
-  CHECK(config_round_trip(b, {ConfigKey::TiltLimitDeg, 91}).status == Status::BadValue);
-  CHECK(config_round_trip(b, {ConfigKey::TiltLimitDeg, -1}).status == Status::BadValue);
-  CHECK(config_get(b, ConfigKey::TiltLimitDeg).value == 90);
-
-  const auto unknown = static_cast<ConfigKey>(99);
-  v = config_round_trip(b, {unknown, 1});
-  CHECK(v.key == unknown);
-  CHECK(v.status == Status::UnknownKey);
-  CHECK(config_get(b, unknown).status == Status::UnknownKey);
-
-  // The new timeout governs the watchdog and the next CAPABILITIES.
-  b.run_ms(499, false);
-  CHECK(b.node.state() == NodeState::Ready);
-  b.run_ms(1, false);
-  CHECK(b.node.state() == NodeState::NoSession);
-  CHECK(b.handshake().heartbeat_timeout_ms == 500);
-}
-
 TEST_CASE("tilt beyond the limit trips a FAULT and stops the motors", "[node]") {
   NodeConfig config;
   config.tilt_limit_deg = 30;
@@ -781,19 +615,6 @@ TEST_CASE("a failed accelerometer read flags the sample and raises SensorRead", 
   b.hal.accel_ok = true;
   b.handshake();
   CHECK(b.node.state() == NodeState::Ready);
-}
-
-TEST_CASE("serial input is read in chunks of at most 32 bytes until none is left", "[node]") {
-  Bench b;
-  // Many frames at once: far more than one chunk.
-  for (int i = 0; i < 20; ++i) b.host.send(Bench::heartbeat());
-  b.host.send(good_hello());
-  REQUIRE(b.hal.to_node.size() > 3 * kRxChunk);
-  b.node.poll();
-  CHECK(b.hal.to_node.empty());
-  CHECK(b.hal.largest_read_cap <= kRxChunk);
-  CHECK(b.host.take<proto::Capabilities>().size() == 1);
-  CHECK(b.node.rx_counters().frames_ok == 21);
 }
 
 }  // namespace
