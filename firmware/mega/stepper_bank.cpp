@@ -26,22 +26,27 @@ bool StepperBank::set_rate_limit(int32_t full_steps_per_s) {
 }
 
 void StepperBank::move(const int16_t* targets_full, uint8_t count, uint16_t duration_ms) {
-  if (count > kJointCount) count = kJointCount;
+  int16_t from_hs[kJointCount];
+  snapshot_positions(from_hs);
+  apply(plan(targets_full, count, duration_ms, from_hs));
+}
+
+void StepperBank::snapshot_positions(int16_t from_hs[kJointCount]) const {
+  for (uint8_t i = 0; i < kJointCount; ++i) from_hs[i] = joints_[i].pos_hs;
+}
+
+StepperBank::MovePlan StepperBank::plan(const int16_t* targets_full, uint8_t count,
+                                        uint16_t duration_ms,
+                                        const int16_t from_hs[kJointCount]) const {
+  MovePlan p;
+  p.count = count > kJointCount ? kJointCount : count;
   const float a = kRampHalfStepsPerS2;
   const float t_s = duration_ms / 1000.0f;
-  for (uint8_t i = 0; i < count; ++i) {
-    Joint& j = joints_[i];
+  for (uint8_t i = 0; i < p.count; ++i) {
     const int16_t target = static_cast<int16_t>(targets_full[i] * 2);
-    // A reversal stops dead first (one tick), then starts again from the start speed: at 28BYJ-48
-    // speeds the gearbox takes that without losing steps, and it never overshoots the old target.
-    if (j.dir != 0 && ((target - j.pos_hs) * j.dir) <= 0) {
-      j.speed_hs = 0;
-      j.dir = 0;
-      j.phase = 0;
-    }
-    j.target_hs = target;
+    p.target_hs[i] = target;
     uint16_t cruise = rate_limit_hs_;
-    const uint16_t d = abs_diff(target, j.pos_hs);
+    const uint16_t d = abs_diff(target, from_hs[i]);
     if (duration_ms > 0 && d > 0) {
       // Trapezoid over d half-steps in t with ramp a: d = v t - v^2 / a  =>  v = (a t - sqrt(a^2 t^2 -
       // 4 a d)) / 2. No real root: even the limit cannot make it, so go at the limit.
@@ -51,7 +56,24 @@ void StepperBank::move(const int16_t* targets_full, uint8_t count, uint16_t dura
         if (v < cruise) cruise = v < 1.0f ? 1 : static_cast<uint16_t>(v + 0.5f);
       }
     }
-    j.max_hs = cruise;
+    p.cruise_hs[i] = cruise;
+  }
+  return p;
+}
+
+void StepperBank::apply(const MovePlan& p) {
+  for (uint8_t i = 0; i < p.count && i < kJointCount; ++i) {
+    Joint& j = joints_[i];
+    const int16_t target = p.target_hs[i];
+    // A reversal stops dead first (one tick), then starts again from the start speed: at 28BYJ-48
+    // speeds the gearbox takes that without losing steps, and it never overshoots the old target.
+    if (j.dir != 0 && ((target - j.pos_hs) * j.dir) <= 0) {
+      j.speed_hs = 0;
+      j.dir = 0;
+      j.phase = 0;
+    }
+    j.target_hs = target;
+    j.max_hs = p.cruise_hs[i];
     if (j.speed_hs != 0) j.braking = should_brake(j);
   }
 }

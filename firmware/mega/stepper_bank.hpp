@@ -3,7 +3,8 @@
 // Positions and targets are kept in half-steps internally and reported in full steps (2048 per output
 // turn, the protocol's unit). Every joint ramps linearly from a start speed up to its rate limit and
 // back down onto its target; coils are released when idle unless hold is on, and on stop().
-// The main-loop methods must run with the tick ISR blocked (avr_hal.cpp wraps them in ATOMIC_BLOCK).
+// The main-loop methods must run with the tick ISR blocked (avr_board.cpp wraps them in ATOMIC_BLOCK),
+// except plan(), which is why a move is split into snapshot_positions(), plan() and apply().
 #include <stdint.h>
 
 #include "firmware/mega/board_pins.hpp"
@@ -28,9 +29,25 @@ class StepperBank {
   StepperBank();
 
   // Main-loop side ------------------------------------------------------------------------------
+  // What a move decides for joints 0..count-1: each target and cruise speed (half-steps, /s).
+  struct MovePlan {
+    uint8_t count;
+    int16_t target_hs[kJointCount];
+    uint16_t cruise_hs[kJointCount];
+  };
   // Absolute targets in full steps for joints 0..count-1 (others keep theirs). duration_ms > 0 lowers
   // each joint's speed so that all of them arrive together at about duration_ms.
+  // = apply(plan(targets, count, duration_ms, snapshot)) with no tick in between.
   void move(const int16_t* targets_full, uint8_t count, uint16_t duration_ms);
+  // Every joint's position in half-steps, for plan() to measure distances from. ISR blocked.
+  void snapshot_positions(int16_t from_hs[kJointCount]) const;
+  // The trapezoid arithmetic of a move, in float (~12 800 cycles on the AVR). Reads only from_hs and
+  // the rate limit, which the ISR never writes, so it runs with the ISR enabled.
+  MovePlan plan(const int16_t* targets_full, uint8_t count, uint16_t duration_ms,
+                const int16_t from_hs[kJointCount]) const;
+  // Publishes a plan: new targets and cruise speeds, a stop-dead on reversal judged on the live
+  // position, the braking decision. A few hundred cycles; ISR blocked.
+  void apply(const MovePlan& plan);
   // Stop where they are and release every coil (fault, e-stop, link timeout), even with hold on.
   void stop();
   bool busy() const;
@@ -60,6 +77,8 @@ class StepperBank {
   // For tests and diagnostics.
   int16_t position_half_steps(uint8_t joint) const { return joints_[joint].pos_hs; }
   uint16_t speed_half_steps_per_s(uint8_t joint) const { return joints_[joint].speed_hs; }
+  uint16_t cruise_half_steps_per_s(uint8_t joint) const { return joints_[joint].max_hs; }
+  int16_t target_half_steps(uint8_t joint) const { return joints_[joint].target_hs; }
   bool energised(uint8_t joint) const { return joints_[joint].energised; }
 
  private:

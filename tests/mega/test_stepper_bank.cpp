@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <vector>
 
@@ -223,4 +224,97 @@ TEST_CASE("coil nibbles land on the board's port bits", "[mega][stepper]") {
   REQUIRE(ports[static_cast<int>(mega::Port::L)] == (phase2 << 4));
   REQUIRE(StepperBank::coil_port_mask(mega::Port::A) == 0xFF);
   REQUIRE(StepperBank::coil_port_mask(mega::Port::B) == 0x00);
+}
+
+namespace {
+
+// The cruise speed of a trapezoid over d half-steps in duration_ms, in double: what the in-ISR-lock
+// move() computed before planning moved out of the critical section.
+uint16_t closed_form_cruise(uint16_t d, uint16_t duration_ms, uint16_t limit) {
+  const double a = StepperBank::kRampHalfStepsPerS2;
+  const double t = duration_ms / 1000.0;
+  const double disc = a * a * t * t - 4.0 * a * d;
+  if (duration_ms == 0 || d == 0 || disc < 0) return limit;
+  const double v = (a * t - std::sqrt(disc)) / 2.0;
+  if (v >= limit) return limit;
+  return v < 1.0 ? 1 : static_cast<uint16_t>(v + 0.5);
+}
+
+// Six joints mid-move at different speeds, one of them about to be reversed.
+StepperBank moving_bank() {
+  StepperBank bank;
+  const int16_t first[6] = {300, -200, 100, 50, -300, 0};
+  bank.move(first, 6, 0);
+  for (int i = 0; i < 500; ++i) bank.tick();
+  return bank;
+}
+
+constexpr int16_t kNextTargets[6] = {400, -250, -20, 50, -100, 150};
+
+// A plan for kNextTargets as MegaHal::joints_move makes it: from a snapshot, outside the ISR lock.
+struct Planned {
+  int16_t from_hs[mega::kJointCount];
+  StepperBank::MovePlan plan;
+};
+Planned plan_next(const StepperBank& bank, uint16_t duration_ms) {
+  Planned p;
+  bank.snapshot_positions(p.from_hs);
+  p.plan = bank.plan(kNextTargets, 6, duration_ms, p.from_hs);
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("a plan published in one step is the move the critical section used to compute",
+          "[mega][stepper]") {
+  StepperBank reference = moving_bank();
+  StepperBank split = moving_bank();
+  const int16_t* targets = kNextTargets;
+  const uint16_t duration_ms = 900;
+  const Planned p = plan_next(split, duration_ms);
+  const StepperBank::MovePlan& plan = p.plan;
+  const int16_t* from_hs = p.from_hs;
+  split.apply(plan);
+  reference.move(targets, 6, duration_ms);
+
+  for (uint8_t j = 0; j < 6; ++j) {
+    INFO("joint " << int(j));
+    const uint16_t d = static_cast<uint16_t>(std::abs(2 * targets[j] - from_hs[j]));
+    CHECK(plan.target_hs[j] == 2 * targets[j]);
+    // float on the board, double here: within one half-step per second.
+    CHECK(std::abs(int(plan.cruise_hs[j]) -
+                   int(closed_form_cruise(d, duration_ms, split.rate_limit_half_steps_per_s()))) <= 1);
+    CHECK(split.target_half_steps(j) == reference.target_half_steps(j));
+    CHECK(split.cruise_half_steps_per_s(j) == reference.cruise_half_steps_per_s(j));
+    CHECK(split.speed_half_steps_per_s(j) == reference.speed_half_steps_per_s(j));
+  }
+  const Run a = run_until_idle(reference);
+  const Run b = run_until_idle(split);
+  CHECK(a.last_step_tick == b.last_step_tick);
+  CHECK(a.steps == b.steps);
+  CHECK(b.valid_sequence);
+}
+
+TEST_CASE("a plan published after the joints stepped on still lands on its targets in time",
+          "[mega][stepper]") {
+  StepperBank bank = moving_bank();
+  const int16_t* targets = kNextTargets;
+  const uint16_t duration_ms = 1000;
+  const Planned p = plan_next(bank, duration_ms);
+  const int16_t* from_hs = p.from_hs;
+  // The step ISR keeps running while the main loop plans (about 0.8 ms on the AVR): 4 ticks = 1 ms.
+  for (int i = 0; i < 4; ++i) bank.tick();
+  bank.apply(p.plan);
+  const Run run = run_until_idle(bank);
+  CHECK(run.valid_sequence);
+  int16_t pos[6];
+  bank.read(pos, 6);
+  const int expected_ticks = duration_ms * StepperBank::kTickHz / 1000;
+  for (int j = 0; j < 6; ++j) {
+    INFO("joint " << j);
+    CHECK(pos[j] == targets[j]);
+    if (run.last_step_tick[j] >= 0 && targets[j] * 2 != from_hs[j]) {
+      CHECK(run.last_step_tick[j] <= expected_ticks * 105 / 100);
+    }
+  }
 }
