@@ -351,7 +351,9 @@ TEST_CASE("with the coils held, a silent host makes the firmware de-energise the
   cmd.targets[1] = 20;
   host.send(cmd);
   REQUIRE(host.run_until<gaitlab::proto::SensorSample>(2.0));
-  // From here on the host says nothing at all.
+  // From here on the host says nothing at all. The watchdog counts from the last frame it received,
+  // which run_until may have sent up to 100 ms before the sample: speak once more, then fall silent.
+  host.send(gaitlab::proto::Heartbeat{});
   const double silent_from = board.sim_time_s();
   board.run_for(0.2);
   CHECK(board.coils_energised());  // held, and the watchdog has not fired yet
