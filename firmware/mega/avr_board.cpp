@@ -135,10 +135,11 @@ uint16_t MegaHal::serial_overruns() {
 }
 
 void MegaHal::joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) {
-  // Planning in float with every interrupt off held them off for ~12 800 cycles (0.8 ms = 20 byte
-  // times at 250000 baud): on silicon a frame arriving meanwhile, an ESTOP included, overran the
-  // USART's 2-byte receive buffer, and the step ISR stalled. So the arithmetic runs with interrupts
-  // on, from a snapshot of the positions, and only the publication is atomic. A joint that steps in
+  // Planning in float with every interrupt off held them off for ~13 400 cycles (0.84 ms = 21 byte
+  // times at 250000 baud, measured under simavr for six joints with a duration): on silicon a frame
+  // arriving meanwhile, an ESTOP included, overran the USART's 2-byte receive buffer, and the step
+  // ISR stalled. So the arithmetic runs with interrupts on, from a snapshot of the positions, and
+  // only the publication is atomic (~330 cycles). A joint that steps in
   // between is planned from a position a step or two old: its cruise speed is off by that fraction
   // of the distance, its target and reversal judged on the live position.
   int16_t from_hs[kJointCount];

@@ -41,12 +41,12 @@ class StepperBank {
   void move(const int16_t* targets_full, uint8_t count, uint16_t duration_ms);
   // Every joint's position in half-steps, for plan() to measure distances from. ISR blocked.
   void snapshot_positions(int16_t from_hs[kJointCount]) const;
-  // The trapezoid arithmetic of a move, in float (~12 800 cycles on the AVR). Reads only from_hs and
+  // The trapezoid arithmetic of a move, in float (~13 000 cycles on the AVR for six joints). Reads only from_hs and
   // the rate limit, which the ISR never writes, so it runs with the ISR enabled.
   MovePlan plan(const int16_t* targets_full, uint8_t count, uint16_t duration_ms,
                 const int16_t from_hs[kJointCount]) const;
   // Publishes a plan: new targets and cruise speeds, a stop-dead on reversal judged on the live
-  // position, the braking decision. A few hundred cycles; ISR blocked.
+  // position, the braking decision. ~330 cycles for six joints; ISR blocked.
   void apply(const MovePlan& plan);
   // Stop where they are and release every coil (fault, e-stop, link timeout), even with hold on.
   void stop();
