@@ -12,6 +12,7 @@
 #include "host/env/mega_balance.hpp"
 #include "host/learn/bench.hpp"
 #include "host/config/config_error.hpp"
+#include "host/config/json_file.hpp"
 #include "host/learn/dqn.hpp"
 #include "host/learn/evaluate.hpp"
 #include "host/run/run_dir.hpp"
@@ -28,16 +29,6 @@ void check_backend_flags(const ConnectOptions& c, bool emulate) {
   }
   if (c.port && c.in_process) {
     throw ConfigError("--in-process runs the emulator inside hostd; it cannot go with --port " + *c.port);
-  }
-}
-
-nlohmann::json read_json_file(const fs::path& path, const char* what) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(std::string(what) + " " + path.string() + ": cannot be read");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw ConfigError(std::string(what) + " " + path.string() + ": not valid JSON (" + e.what() + ")");
   }
 }
 
@@ -111,8 +102,7 @@ void check_task_fits(const TrainConfig& c, const ConnectOptions& connect) {
 
 // --init-from: the population of a finished NEAT run (the simulated one, usually) starts this run.
 nlohmann::json init_checkpoint(const std::filesystem::path& from, const TrainConfig& config) {
-  const RunDir source = RunDir::open(from);
-  const TrainConfig theirs = train_config_from_json(source.read_config());
+  const TrainConfig theirs = train_config_from_json(read_run_config(from));
   if (config.learner != "neat" || theirs.learner != "neat") {
     throw ConfigError("--init-from " + from.string() + ": seeds a neat run from a neat run (this run: " +
                       config.learner + ", that one: " + theirs.learner + ")");
@@ -121,8 +111,8 @@ nlohmann::json init_checkpoint(const std::filesystem::path& from, const TrainCon
     throw ConfigError("--init-from " + from.string() + ": that run trained " + theirs.task + ", this one " +
                       config.task);
   }
-  std::optional<nlohmann::json> state = source.read_checkpoint();
-  if (!state) throw std::runtime_error("--init-from " + from.string() + ": the run has no checkpoint");
+  std::optional<nlohmann::json> state = read_run_checkpoint(from);
+  if (!state) throw ConfigError("--init-from " + excerpt(from.string()) + ": the run has no checkpoint");
   // The population, species and innovations carry over; the counters of the old run do not.
   (*state)["loop"] = {{"total_steps", 0}, {"episodes", 0}};
   return *state;
@@ -141,26 +131,108 @@ int64_t checkpoint_generation(const nlohmann::json& state) {
   return state.at("neat").value("generation", int64_t{0});
 }
 
+// --resume continues the run as it was configured: a flag that would configure it otherwise is
+// refused, naming both, rather than silently ignored. Budgets and --threads are the resume's own.
+void check_resume_flags(const TrainArgs& args, const TrainConfig& run, uint64_t run_seed) {
+  const std::string prefix = "--resume " + excerpt(args.resume->string()) + ": ";
+  const std::string keep = " (a resumed run keeps its config.json; start a new run to change it)";
+  if (args.init_from) throw ConfigError(prefix + "--init-from starts a new run; it cannot go with --resume");
+  auto differs = [&](const char* flag, const std::optional<std::string>& given, const std::string& theirs) {
+    if (given && *given != theirs) {
+      throw ConfigError(prefix + flag + " " + excerpt(*given) + " disagrees with the run's " + excerpt(theirs) + keep);
+    }
+  };
+  differs("--robot", args.robot, run.robot);
+  differs("--task", args.task, run.task);
+  differs("--learner", args.learner, run.learner);
+  differs("--preset", args.preset, run.preset);
+  if (args.seed) differs("--seed", std::to_string(*args.seed), std::to_string(run_seed));
+  if (!args.config_file) return;
+  TrainConfig given = load_train_config(args.config_file, args.preset, run.learner, run.task);
+  given.robot = run.robot;  // the robot comes from --robot, checked above
+  const nlohmann::json ours = to_json(run);
+  const nlohmann::json theirs = to_json(given);
+  const nlohmann::json patch = nlohmann::json::diff(ours, theirs);
+  if (patch.empty()) return;
+  const nlohmann::json::json_pointer at(patch[0].at("path").get<std::string>());
+  std::string key = at.to_string().substr(1);
+  std::replace(key.begin(), key.end(), '/', '.');
+  auto value = [&](const nlohmann::json& j) { return j.contains(at) ? excerpt(j.at(at).dump()) : "nothing"; };
+  throw ConfigError(prefix + "--config " + excerpt(args.config_file->string()) + " sets " + key + " to " +
+                    value(theirs) + ", the run has " + value(ours) + keep);
+}
+
+// The run's robot and learner loop, from connecting to the final checkpoint.
+void train_in(RunDir& run, const TrainConfig& config, const TrainArgs& args, ConnectOptions connect,
+              RunContext& ctx, const nlohmann::json* resume_from, FILE* progress) {
+  const int threads = std::max(1, args.threads);
+  if (is_simulated_task(config.task)) {
+    if (progress) {
+      std::fprintf(progress, "hostd: training %s on the %s (in-process, %d threads), run %s\n",
+                   config.learner.c_str(), config.task.c_str(), threads, run.path().c_str());
+    }
+    train_simulated(config, connect.seed, ctx, threads, resume_from);
+    return;
+  }
+  Connection conn = connect_for_run(connect);
+  if (progress) {
+    const std::string where = conn.backend == Backend::EmulatorPty ? "gaitlab-emu over " + conn.robot->describe()
+                                                                     : conn.robot->describe();
+    std::fprintf(progress, "hostd: training %s on %s, run %s\n", config.learner.c_str(), where.c_str(),
+                 run.path().c_str());
+  }
+  if (config.task == "brat-walk") {
+    BratWalkBackends walk(conn, args.ask_distance);
+    const EnvFactory factory = walk.factory(*conn.robot, config.brat_walk);
+    // One robot: genomes and directions take turns on it.
+    if (config.learner == "neat") train_neat(factory, config.neat, connect.seed, ctx, 1, resume_from);
+    if (config.learner == "ars") train_ars(factory, config.ars, connect.seed, ctx, 1, resume_from);
+    if (config.learner == "ddpg") train_ddpg(*factory(connect.seed), config.ddpg, connect.seed, ctx, resume_from);
+  } else {
+    MegaBalanceTask task(*conn.robot, config.mega_balance);
+    train_dqn(task, config.dqn, connect.seed, ctx, resume_from);
+  }
+  conn.robot->stop();
+}
+
 }  // namespace
 
 int run_train(const TrainArgs& args) {
+  // First of all: from here on Ctrl-C is noticed (and a run directory cleaned up), never fatal.
+  install_stop_handlers();
   check_backend_flags(args.connect, args.emulate);
+  if (args.connect.port) check_port_argument(*args.connect.port, args.connect.baud);
   TrainConfig config;
-  uint64_t seed = args.seed;
+  uint64_t seed = args.seed.value_or(1);
   std::optional<RunDir> run;
   std::optional<nlohmann::json> checkpoint;
   if (args.resume) {
-    run.emplace(RunDir::open(*args.resume));
+    try {
+      run.emplace(RunDir::open(*args.resume));
+    } catch (const ConfigError& e) {
+      throw ConfigError(std::string("--resume: ") + e.what());
+    }
     const nlohmann::json saved = run->read_config();
     config = train_config_from_json(saved);
-    seed = saved.at("run").value("seed", args.seed);
+    seed = saved.contains("run") ? saved["run"].value("seed", seed) : seed;
+    check_resume_flags(args, config, seed);
     checkpoint = run->read_checkpoint();
-    if (!checkpoint) throw std::runtime_error(args.resume->string() + " has no checkpoint to resume from");
+    if (!checkpoint) {
+      throw ConfigError("--resume " + excerpt(args.resume->string()) + ": the run has no checkpoint to resume from (" +
+                        run->checkpoint_path().string() + ")");
+    }
     require_train_backend(config, args.connect);
+    // The log continues from the checkpoint: lines of episodes after it (a crash) are dropped, so the
+    // summary, the curve and the reward windows count each episode once. An older checkpoint without
+    // the count keeps every whole line.
+    const auto lines = checkpoint->find("log_lines");
+    run->rollback_log(lines != checkpoint->end() && lines->is_number_integer() ? std::optional(lines->get<int64_t>())
+                                                                                : std::nullopt);
   } else {
-    const std::string task = args.task ? *args.task : default_task(args.robot);
-    config = load_train_config(args.config_file, args.preset, args.learner, task);
-    config.robot = args.robot;
+    const std::string robot = args.robot.value_or("mega");
+    const std::string task = args.task ? *args.task : default_task(robot);
+    config = load_train_config(args.config_file, args.preset, args.learner.value_or("dqn"), task);
+    config.robot = robot;
     check_task_fits(config, args.connect);
     require_train_backend(config, args.connect);
     if (args.init_from) checkpoint = init_checkpoint(*args.init_from, config);
@@ -183,50 +255,28 @@ int run_train(const TrainArgs& args) {
                       : default_budget(config.learner);
   // A run seeded from another counts its generations from where that one stopped.
   if (args.init_from && budget.generations > 0) budget.generations += checkpoint_generation(*checkpoint);
-  nlohmann::json saved = to_json(config);
-  saved["run"] = {{"seed", seed},
-                  {"port", connect.port ? *connect.port : ""},
-                  {"backend", backend_name(backend)},
-                  {"threads", args.threads},
-                  {"budget",
-                   {{"steps", budget.steps},
-                    {"episodes", budget.episodes},
-                    {"generations", budget.generations},
-                    {"minutes", budget.minutes}}}};
-  if (!args.resume) run->write_config(saved);
-
-  install_stop_handlers();
   FILE* progress = args.quiet ? nullptr : stderr;
   RunContext ctx(*run, budget, progress);
-  const nlohmann::json* resume_from = checkpoint ? &*checkpoint : nullptr;
-  const int threads = std::max(1, args.threads);
-
-  if (is_simulated_task(config.task)) {
-    if (progress) {
-      std::fprintf(progress, "hostd: training %s on the %s (in-process, %d threads), run %s\n",
-                   config.learner.c_str(), config.task.c_str(), threads, run->path().c_str());
+  try {
+    if (!args.resume) {
+      nlohmann::json saved = to_json(config);
+      saved["run"] = {{"seed", seed},
+                      {"port", connect.port ? *connect.port : ""},
+                      {"backend", backend_name(backend)},
+                      {"threads", args.threads},
+                      {"budget",
+                       {{"steps", budget.steps},
+                        {"episodes", budget.episodes},
+                        {"generations", budget.generations},
+                        {"minutes", budget.minutes}}}};
+      run->write_config(saved);
     }
-    train_simulated(config, seed, ctx, threads, resume_from);
-  } else {
-    Connection conn = connect_for_run(connect);
-    if (progress) {
-      const std::string where = conn.backend == Backend::EmulatorPty ? "gaitlab-emu over " + conn.robot->describe()
-                                                                       : conn.robot->describe();
-      std::fprintf(progress, "hostd: training %s on %s, run %s\n", config.learner.c_str(), where.c_str(),
-                   run->path().c_str());
-    }
-    if (config.task == "brat-walk") {
-      BratWalkBackends walk(conn, args.ask_distance);
-      const EnvFactory factory = walk.factory(*conn.robot, config.brat_walk);
-      // One robot: genomes and directions take turns on it.
-      if (config.learner == "neat") train_neat(factory, config.neat, seed, ctx, 1, resume_from);
-      if (config.learner == "ars") train_ars(factory, config.ars, seed, ctx, 1, resume_from);
-      if (config.learner == "ddpg") train_ddpg(*factory(seed), config.ddpg, seed, ctx, resume_from);
-    } else {
-      MegaBalanceTask task(*conn.robot, config.mega_balance);
-      train_dqn(task, config.dqn, seed, ctx, resume_from);
-    }
-    conn.robot->stop();
+    train_in(*run, config, args, connect, ctx, checkpoint ? &*checkpoint : nullptr, progress);
+  } catch (...) {
+    // A new run that failed before its first episode (the robot never answered, Ctrl-C while
+    // connecting) holds nothing worth keeping; after it, the learner has saved its checkpoint.
+    if (!args.resume && run->log_lines() == 0) run->discard();
+    throw;
   }
   if (progress && ::isatty(::fileno(progress))) std::fputc('\n', progress);
 
@@ -350,6 +400,7 @@ int run_probe(const ProbeArgs& args) {
   options.hello_attempts = 3;
   options.hello_timeout = std::chrono::milliseconds(std::max(1, args.timeout_ms / 6));
   options.reconnect = false;
+  check_port_argument(args.port, args.baud);
   std::unique_ptr<Session> session;
   try {
     session = Session::open_port(args.port, args.baud, options);

@@ -15,15 +15,18 @@ constexpr const char* kHostdVersion = "0.1.0";
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
+constexpr int kExitInterrupted = 130;  // Ctrl-C before anything could be saved (while connecting)
 
+// The run-defining flags are optional: unset, a new run takes the default and --resume the run's own;
+// set, --resume refuses one that disagrees with the run.
 struct TrainArgs {
-  std::string robot = "mega";
-  std::optional<std::string> task;  // default: mega-balance for the mega, brat-walk for the brat
-  std::string learner = "dqn";
+  std::optional<std::string> robot;    // default: mega
+  std::optional<std::string> task;     // default: mega-balance for the mega, brat-walk for the brat
+  std::optional<std::string> learner;  // default: dqn
   ConnectOptions connect;
   bool emulate = false;
   Budget budget{};  // all zero: the learner's default_budget
-  uint64_t seed = 1;
+  std::optional<uint64_t> seed;  // default: 1
   std::filesystem::path runs_root = "runs";
   std::optional<std::filesystem::path> config_file;
   std::optional<std::string> preset;

@@ -32,15 +32,19 @@ struct Connection {
 };
 
 // A hostd built without the emulator (the Pi build) has only Backend::Port: throws ConfigError naming
-// the emulator backend `options` asks for. connect_robot() checks it first; `train` also checks it
+// the emulator backend `options` asks for. connect_for_run() checks it first; `train` also checks it
 // before it creates a run directory.
 void require_backend_built(const ConnectOptions& options);
 
-// Throws LinkError (nothing answers, versions disagree) or std::runtime_error (emulator missing).
-Connection connect_robot(const ConnectOptions& options);
-// connect_robot for a run (train, eval), which also clears a latched e-stop: every hostd leaves the
-// robot e-stopped, and a brat-node outlives the connection, so without it the run's commands would
-// not move anything. Starting a run is the operator's go-ahead; probe leaves the state as it is.
+// The --port and --baud a user gave, checked before anything is created: a malformed tcp:// URL or a
+// baud rate of 0 is a ConfigError naming the value (exit 2), not a link failure.
+void check_port_argument(const std::string& port, uint32_t baud);
+
+// Connects for a run (train, eval) and clears a latched e-stop: every hostd leaves the robot
+// e-stopped, and a brat-node outlives the connection, so without it the run's commands would not
+// move anything. Starting a run is the operator's go-ahead; probe leaves the state as it is.
+// Throws LinkError (nothing answers, versions disagree), std::runtime_error (emulator missing), or
+// Interrupted when Ctrl-C arrives while it waits for the robot.
 Connection connect_for_run(const ConnectOptions& options);
 
 const char* backend_name(Backend b);

@@ -28,11 +28,20 @@ class EmulatorProcess {
   const std::filesystem::path& events_log() const { return events_log_; }
 
  private:
+  void wait_listening(const std::filesystem::path& emu, off_t events_start);
+  // Ends the child (if running) and removes the temporary folder.
+  void stop() noexcept;
+
   pid_t pid_ = -1;
   std::filesystem::path dir_;
   std::filesystem::path port_;
   std::filesystem::path events_log_;
 };
+
+// Removes the folders under `tmp` that an EmulatorProcess of a dead hostd left behind (kill -9 runs
+// no destructor): "gaitlab-emu-<pid>-*" of this user whose pid is gone, holding nothing but a dangling
+// pty link. Every EmulatorProcess calls it on /tmp before making its own.
+void remove_stale_emulator_dirs(const std::filesystem::path& tmp);
 
 // Directory of the running executable (/proc/self/exe), where the sibling programs live.
 std::filesystem::path bin_dir();

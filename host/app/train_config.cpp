@@ -1,9 +1,8 @@
 #include "host/app/train_config.hpp"
 
 #include <algorithm>
-#include <fstream>
-
 #include "host/config/config_error.hpp"
+#include "host/config/json_file.hpp"
 
 namespace gaitlab::host {
 
@@ -11,25 +10,26 @@ namespace {
 
 void require_member(const std::string& key, const nlohmann::json& v, const std::vector<std::string>& known) {
   if (!v.is_string() || std::find(known.begin(), known.end(), v.get<std::string>()) == known.end()) {
-    throw ConfigError("config." + key + ": " + v.dump() + " is not one of " + joined(known));
+    throw ConfigError("config." + key + ": " + excerpt(v.dump()) + " is not one of " + joined(known));
   }
 }
 
 TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>& preset_override,
                       const std::string& learner, const std::string& task) {
-  if (!j.is_object()) throw ConfigError("config: " + j.dump() + " is not a JSON object");
+  if (!j.is_object()) throw ConfigError("config: " + excerpt(j.dump()) + " is not a JSON object");
   std::vector<std::string> known_keys = {"preset", "robot", "learner", "task_name", "task"};
   known_keys.insert(known_keys.end(), kLearners.begin(), kLearners.end());
   for (const auto& [key, value] : j.items()) {
     if (std::find(known_keys.begin(), known_keys.end(), key) == known_keys.end()) {
-      throw ConfigError("config." + key + ": unknown key (value " + value.dump() + "); known: " + joined(known_keys));
+      throw ConfigError("config." + excerpt(key) + ": unknown key (value " + excerpt(value.dump()) + "); known: " +
+                        joined(known_keys));
     }
   }
   require_member("learner", nlohmann::json(learner), kLearners);
   require_member("task_name", nlohmann::json(task), kTasks);
   if (j.contains("robot")) require_member("robot", j["robot"], kRobots);
   if (j.contains("learner") && j["learner"] != learner) {
-    throw ConfigError("config.learner: " + j["learner"].dump() + " disagrees with --learner " + learner);
+    throw ConfigError("config.learner: " + excerpt(j["learner"].dump()) + " disagrees with --learner " + learner);
   }
 
   TrainConfig c;
@@ -37,7 +37,7 @@ TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>&
   c.task = task;
   c.preset = default_preset(learner, task);
   if (j.contains("preset")) {
-    if (!j["preset"].is_string()) throw ConfigError("config.preset: " + j["preset"].dump() + " is not a string");
+    if (!j["preset"].is_string()) throw ConfigError("config.preset: " + excerpt(j["preset"].dump()) + " is not a string");
     c.preset = j["preset"].get<std::string>();
   }
   if (preset_override) c.preset = *preset_override;
@@ -57,7 +57,7 @@ TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>&
     } else if (task == "brat-walk") {
       c.brat_walk = brat_walk_config_from_json(j["task"], c.brat_walk);
     } else {
-      throw ConfigError("config.task: task " + task + " has no settings (value " + j["task"].dump() + ")");
+      throw ConfigError("config.task: task " + task + " has no settings (value " + excerpt(j["task"].dump()) + ")");
     }
   }
   return c;
@@ -75,18 +75,11 @@ TrainConfig load_train_config(const std::optional<std::filesystem::path>& file,
                               const std::optional<std::string>& preset_override, const std::string& learner,
                               const std::string& task) {
   if (!file) return from_json(nlohmann::json::object(), preset_override, learner, task);
-  std::ifstream in(*file);
-  if (!in) throw ConfigError("config file " + file->string() + ": cannot be read");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw ConfigError("config file " + file->string() + ": not valid JSON (" + e.what() + ")");
-  }
+  const nlohmann::json j = read_json_file(*file, "config file");
   try {
     return from_json(j, preset_override, learner, task);
   } catch (const ConfigError& e) {
-    throw ConfigError("config file " + file->string() + ": " + e.what());
+    throw ConfigError("config file " + excerpt(file->string()) + ": " + e.what());
   }
 }
 

@@ -12,6 +12,13 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// At most `max` characters of a bad input, for a message: a 50 MB config must not come back whole
+// on the terminal.
+inline std::string excerpt(const std::string& text, size_t max = 80) {
+  if (text.size() <= max) return text;
+  return text.substr(0, max) + "... (" + std::to_string(text.size()) + " characters)";
+}
+
 // "a, b, c": the known names an error message lists beside the bad one.
 inline std::string joined(const std::vector<std::string>& names) {
   std::string out;

@@ -16,8 +16,19 @@ namespace gaitlab::host {
 
 [[noreturn]] inline void config_bad_value(const std::string& section, const std::string& key,
                                           const nlohmann::json& value, const std::string& why) {
-  throw ConfigError(section + "." + key + ": " + value.dump() + " " + why);
+  throw ConfigError(section + "." + key + ": " + excerpt(value.dump()) + " " + why);
 }
+
+// Sane maxima for sizes that become allocations: a typo like 1e9 must be a message naming the key,
+// not std::bad_alloc (or a machine swapping) minutes into a run.
+namespace config_limit {
+constexpr int kMaxLayerWidth = 4096;
+constexpr int kMaxLayers = 16;
+constexpr int kMaxBufferSize = 10'000'000;  // replay transitions; 10x the largest preset's
+constexpr int kMaxBatchSize = 65'536;
+constexpr int kMaxPopulation = 100'000;     // NEAT genomes, ARS directions
+constexpr int kMaxRewardWindow = 10'000'000;
+}  // namespace config_limit
 
 inline double config_number(const std::string& section, const std::string& key, const nlohmann::json& v) {
   if (!v.is_number()) config_bad_value(section, key, v, "is not a number");
@@ -98,14 +109,21 @@ class ConfigFields {
     });
   }
 
-  // A non-empty array of positive layer widths, e.g. [24, 18, 14].
+  // A non-empty array of positive layer widths, e.g. [24, 18, 14]: at most kMaxLayers of them, each
+  // at most kMaxLayerWidth.
   ConfigFields& layer_widths(const std::string& key, std::vector<int> Config::*field) {
     return custom(key, [section = section_, key, field](Config& c, const nlohmann::json& v) {
       if (!v.is_array() || v.empty()) config_bad_value(section, key, v, "is not a non-empty array of layer widths");
+      if (v.size() > static_cast<size_t>(config_limit::kMaxLayers)) {
+        config_bad_value(section, key, v, "has more than " + std::to_string(config_limit::kMaxLayers) + " layers");
+      }
       std::vector<int> widths;
       for (const auto& w : v) {
         const int x = config_integer(section, key, w);
-        if (x <= 0) config_bad_value(section, key, v, "has a width that is not > 0");
+        if (x <= 0 || x > config_limit::kMaxLayerWidth) {
+          config_bad_value(section, key, v,
+                           "has a width that is not in 1.." + std::to_string(config_limit::kMaxLayerWidth));
+        }
         widths.push_back(x);
       }
       c.*field = widths;
@@ -120,13 +138,14 @@ class ConfigFields {
   // Overrides `base` with every key of `j`. Throws ConfigError for a non-object, an unknown key
   // (listing the known ones) or a bad value.
   Config apply(const nlohmann::json& j, Config base) const {
-    if (!j.is_object()) throw ConfigError(section_ + ": " + j.dump() + " is not an object of settings");
+    if (!j.is_object()) throw ConfigError(section_ + ": " + excerpt(j.dump()) + " is not an object of settings");
     for (const auto& [key, value] : j.items()) {
       const auto it = setters_.find(key);
       if (it == setters_.end()) {
         std::string known;
         for (const auto& [name, setter] : setters_) known += (known.empty() ? "" : ", ") + name;
-        throw ConfigError(section_ + "." + key + ": unknown key (value " + value.dump() + "); known keys: " + known);
+        throw ConfigError(section_ + "." + excerpt(key) + ": unknown key (value " + excerpt(value.dump()) +
+                          "); known keys: " + known);
       }
       it->second(base, value);
     }

@@ -42,12 +42,12 @@ const ConfigFields<ArsConfig>& ars_fields() {
           .choice("version", &ArsConfig::version, {"V1", "V2", "V1-t", "V2-t"})
           .number("step_size", &ArsConfig::step_size, positive, "is not > 0")
           .number("noise", &ArsConfig::noise, positive, "is not > 0")
-          .integer("directions", &ArsConfig::directions, 1)
-          .integer("top_directions", &ArsConfig::top_directions, 1)
+          .integer("directions", &ArsConfig::directions, 1, config_limit::kMaxPopulation)
+          .integer("top_directions", &ArsConfig::top_directions, 1, config_limit::kMaxPopulation)
           .integer("max_episode_steps", &ArsConfig::max_episode_steps, 0)
           .number("reward_shift", &ArsConfig::reward_shift, any, "")
           .number("reward_clip", &ArsConfig::reward_clip, non_negative, "is < 0")
-          .integer("eval_episodes", &ArsConfig::eval_episodes, 0)
+          .integer("eval_episodes", &ArsConfig::eval_episodes, 0, config_limit::kMaxPopulation)
           .integer("checkpoint_every_iterations", &ArsConfig::checkpoint_every_iterations, 1);
   return fields;
 }
@@ -381,32 +381,32 @@ void train_ars(const EnvFactory& factory, const ArsConfig& config, uint64_t seed
   }
 
   WorkerPool pool(threads);
-  while (!ctx.should_stop(total_steps, episodes, agent.iterations())) {
-    const ArsIterationStats it = agent.iterate(factory, pool);
-    total_steps += it.steps;
-    episodes += it.episodes;
-    if (config.eval_episodes > 0) best_eval = std::max(best_eval, it.eval_return);
-    EpisodeStats stats;
-    stats.episode = it.iteration;
-    stats.episode_return = config.eval_episodes > 0 ? it.eval_return : it.mean_return;
-    stats.steps = it.steps;
-    stats.total_steps = total_steps;
-    stats.reward_window = it.mean_return;
-    stats.falls = it.falls;
-    stats.rollouts = it.episodes;
-    stats.extra = {{"iteration", it.iteration + 1},
-                   {"episodes", episodes},
-                   {"rollouts/mean_return", it.mean_return},
-                   {"rollouts/max_return", it.max_return},
-                   {"ars/sigma_r", it.sigma_r},
-                   {"ars/step_norm", it.step_norm},
-                   {"ars/weights_norm", agent.weights().norm()}};
-    if (config.eval_episodes > 0) stats.extra["eval/return"] = it.eval_return;
-    ctx.on_episode(stats);
-    if (agent.iterations() % config.checkpoint_every_iterations == 0) ctx.save_checkpoint(state());
-  }
-  ctx.save_checkpoint(state());
-  ctx.save_policy(agent.policy());
+  train_then_save([&] {
+    while (!ctx.should_stop(total_steps, episodes, agent.iterations())) {
+      const ArsIterationStats it = agent.iterate(factory, pool);
+      total_steps += it.steps;
+      episodes += it.episodes;
+      if (config.eval_episodes > 0) best_eval = std::max(best_eval, it.eval_return);
+      EpisodeStats stats;
+      stats.episode = it.iteration;
+      stats.episode_return = config.eval_episodes > 0 ? it.eval_return : it.mean_return;
+      stats.steps = it.steps;
+      stats.total_steps = total_steps;
+      stats.reward_window = it.mean_return;
+      stats.falls = it.falls;
+      stats.rollouts = it.episodes;
+      stats.extra = {{"iteration", it.iteration + 1},
+                     {"episodes", episodes},
+                     {"rollouts/mean_return", it.mean_return},
+                     {"rollouts/max_return", it.max_return},
+                     {"ars/sigma_r", it.sigma_r},
+                     {"ars/step_norm", it.step_norm},
+                     {"ars/weights_norm", agent.weights().norm()}};
+      if (config.eval_episodes > 0) stats.extra["eval/return"] = it.eval_return;
+      ctx.on_episode(stats);
+      if (agent.iterations() % config.checkpoint_every_iterations == 0) ctx.save(state(), agent.policy());
+    }
+  }, [&] { ctx.save(state(), agent.policy()); });
 }
 
 // ---------------------------------------------------------------------------------------------

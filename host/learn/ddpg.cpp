@@ -48,8 +48,8 @@ const ConfigFields<DdpgConfig>& ddpg_fields() {
           .number("critic_learning_rate", &DdpgConfig::critic_learning_rate, positive, "is not > 0")
           .number("gamma", &DdpgConfig::gamma, unit_closed, "is not in [0, 1]")
           .number("tau", &DdpgConfig::tau, unit_open_left, "is not in (0, 1]")
-          .integer("batch_size", &DdpgConfig::batch_size, 1)
-          .integer("buffer_size", &DdpgConfig::buffer_size, 1)
+          .integer("batch_size", &DdpgConfig::batch_size, 1, config_limit::kMaxBatchSize)
+          .integer("buffer_size", &DdpgConfig::buffer_size, 1, config_limit::kMaxBufferSize)
           .integer("learning_starts", &DdpgConfig::learning_starts, 0)
           .integer("policy_frequency", &DdpgConfig::policy_frequency, 1)
           .choice("noise", &DdpgConfig::noise, {"gaussian", "ou"})
@@ -328,50 +328,50 @@ void train_ddpg(Env& env, const DdpgConfig& config, uint64_t seed, TrainContext&
     }
   }
 
-  while (!ctx.should_stop(total_steps, episodes)) {
-    std::vector<float> obs = env.reset();
-    agent.reset_noise();
-    EpisodeStats stats;
-    stats.episode = episodes;
-    double critic_loss_sum = 0.0;
-    double actor_loss_sum = 0.0;
-    int64_t critic_count = 0;
-    int64_t actor_count = 0;
-    bool finished = false;
+  train_then_save([&] {
     while (!ctx.should_stop(total_steps, episodes)) {
-      const std::vector<float> action = agent.act(obs);
-      StepResult result = env.step(action);
-      ++total_steps;
-      ++stats.steps;
-      stats.episode_return += result.reward;
-      if (result.fell) ++stats.falls;
-      if (const auto losses = agent.observe(obs, action, result.reward, result.obs, result.terminated)) {
-        critic_loss_sum += losses->critic_loss;
-        ++critic_count;
-        if (losses->actor_loss) {
-          actor_loss_sum += *losses->actor_loss;
-          ++actor_count;
+      std::vector<float> obs = env.reset();
+      agent.reset_noise();
+      EpisodeStats stats;
+      stats.episode = episodes;
+      double critic_loss_sum = 0.0;
+      double actor_loss_sum = 0.0;
+      int64_t critic_count = 0;
+      int64_t actor_count = 0;
+      bool finished = false;
+      while (!ctx.should_stop(total_steps, episodes)) {
+        const std::vector<float> action = agent.act(obs);
+        StepResult result = env.step(action);
+        ++total_steps;
+        ++stats.steps;
+        stats.episode_return += result.reward;
+        if (result.fell) ++stats.falls;
+        if (const auto losses = agent.observe(obs, action, result.reward, result.obs, result.terminated)) {
+          critic_loss_sum += losses->critic_loss;
+          ++critic_count;
+          if (losses->actor_loss) {
+            actor_loss_sum += *losses->actor_loss;
+            ++actor_count;
+          }
+        }
+        obs = std::move(result.obs);
+        if (result.terminated || result.truncated) {
+          finished = true;
+          break;
         }
       }
-      obs = std::move(result.obs);
-      if (result.terminated || result.truncated) {
-        finished = true;
-        break;
-      }
-    }
-    if (!finished) break;  // budget spent mid-episode
+      if (!finished) break;  // budget spent mid-episode
 
-    ++episodes;
-    stats.total_steps = total_steps;
-    stats.reward_window = stats.steps > 0 ? stats.episode_return / static_cast<double>(stats.steps) : 0.0;
-    stats.extra = {{"updates", agent.updates()}};
-    if (critic_count > 0) stats.extra["losses/qf_loss"] = critic_loss_sum / static_cast<double>(critic_count);
-    if (actor_count > 0) stats.extra["losses/actor_loss"] = actor_loss_sum / static_cast<double>(actor_count);
-    ctx.on_episode(stats);
-    if (episodes % config.checkpoint_every_episodes == 0) ctx.save_checkpoint(state());
-  }
-  ctx.save_checkpoint(state());
-  ctx.save_policy(agent.policy());
+      ++episodes;
+      stats.total_steps = total_steps;
+      stats.reward_window = stats.steps > 0 ? stats.episode_return / static_cast<double>(stats.steps) : 0.0;
+      stats.extra = {{"updates", agent.updates()}};
+      if (critic_count > 0) stats.extra["losses/qf_loss"] = critic_loss_sum / static_cast<double>(critic_count);
+      if (actor_count > 0) stats.extra["losses/actor_loss"] = actor_loss_sum / static_cast<double>(actor_count);
+      ctx.on_episode(stats);
+      if (episodes % config.checkpoint_every_episodes == 0) ctx.save(state(), agent.policy());
+    }
+  }, [&] { ctx.save(state(), agent.policy()); });
 }
 
 }  // namespace gaitlab::host

@@ -73,15 +73,15 @@ const ConfigFields<DqnConfig>& dqn_fields() {
           .number("epsilon_start", &DqnConfig::epsilon_start, unit_closed, "is not in [0, 1]")
           .number("epsilon_end", &DqnConfig::epsilon_end, unit_closed, "is not in [0, 1]")
           .integer("epsilon_decay_steps", &DqnConfig::epsilon_decay_steps, 0)
-          .integer("batch_size", &DqnConfig::batch_size, 1)
-          .integer("buffer_size", &DqnConfig::buffer_size, 1)
+          .integer("batch_size", &DqnConfig::batch_size, 1, config_limit::kMaxBatchSize)
+          .integer("buffer_size", &DqnConfig::buffer_size, 1, config_limit::kMaxBufferSize)
           .integer("learning_starts", &DqnConfig::learning_starts, 0)
           .integer("train_every", &DqnConfig::train_every, 1)
           .integer("target_update_every", &DqnConfig::target_update_every, 1)
           .number("tau", &DqnConfig::tau, unit_open_left, "is not in (0, 1]")
           .number("huber_delta", &DqnConfig::huber_delta, positive, "is not > 0")
           .number("max_grad_norm", &DqnConfig::max_grad_norm, non_negative, "is not >= 0")
-          .integer("reward_window", &DqnConfig::reward_window, 1)
+          .integer("reward_window", &DqnConfig::reward_window, 1, config_limit::kMaxRewardWindow)
           .integer("checkpoint_every_episodes", &DqnConfig::checkpoint_every_episodes, 1);
   return fields;
 }
@@ -348,53 +348,53 @@ void train_dqn(Env& env, const DqnConfig& config, uint64_t seed, TrainContext& c
     }
   }
 
-  while (!ctx.should_stop(total_steps, episodes)) {
-    std::vector<float> obs = env.reset();
-    EpisodeStats stats;
-    stats.episode = episodes;
-    double loss_sum = 0.0;
-    int64_t loss_count = 0;
-    bool finished = false;
-
+  train_then_save([&] {
     while (!ctx.should_stop(total_steps, episodes)) {
-      const int action = agent.act(obs);
-      StepResult result = env.step(action);
-      ++total_steps;
-      ++stats.steps;
-      stats.episode_return += result.reward;
-      if (result.fell) ++stats.falls;
-      if (window.size() < static_cast<size_t>(config.reward_window)) {
-        window.push_back(result.reward);
-      } else {
-        window[window_next] = result.reward;
-        window_next = (window_next + 1) % window.size();
-      }
+      std::vector<float> obs = env.reset();
+      EpisodeStats stats;
+      stats.episode = episodes;
+      double loss_sum = 0.0;
+      int64_t loss_count = 0;
+      bool finished = false;
 
-      if (const auto loss = agent.observe(obs, action, result.reward, result.obs, result.terminated)) {
-        loss_sum += *loss;
-        ++loss_count;
+      while (!ctx.should_stop(total_steps, episodes)) {
+        const int action = agent.act(obs);
+        StepResult result = env.step(action);
+        ++total_steps;
+        ++stats.steps;
+        stats.episode_return += result.reward;
+        if (result.fell) ++stats.falls;
+        if (window.size() < static_cast<size_t>(config.reward_window)) {
+          window.push_back(result.reward);
+        } else {
+          window[window_next] = result.reward;
+          window_next = (window_next + 1) % window.size();
+        }
+
+        if (const auto loss = agent.observe(obs, action, result.reward, result.obs, result.terminated)) {
+          loss_sum += *loss;
+          ++loss_count;
+        }
+        obs = std::move(result.obs);
+        if (result.terminated || result.truncated) {
+          finished = true;
+          break;
+        }
       }
-      obs = std::move(result.obs);
-      if (result.terminated || result.truncated) {
-        finished = true;
-        break;
-      }
+      if (!finished) break;  // budget spent mid-episode
+
+      ++episodes;
+      stats.total_steps = total_steps;
+      double window_sum = 0.0;
+      for (double r : window) window_sum += r;
+      stats.reward_window = window.empty() ? 0.0 : window_sum / static_cast<double>(window.size());
+      stats.extra = {{"updates", agent.updates()}};
+      if (loss_count > 0) stats.extra["losses/td_loss"] = loss_sum / static_cast<double>(loss_count);
+      if (config.exploration == "epsilon_greedy") stats.extra["charts/epsilon"] = agent.epsilon();
+      ctx.on_episode(stats);
+      if (episodes % config.checkpoint_every_episodes == 0) ctx.save(state(), agent.policy());
     }
-    if (!finished) break;  // budget spent mid-episode
-
-    ++episodes;
-    stats.total_steps = total_steps;
-    double window_sum = 0.0;
-    for (double r : window) window_sum += r;
-    stats.reward_window = window.empty() ? 0.0 : window_sum / static_cast<double>(window.size());
-    stats.extra = {{"updates", agent.updates()}};
-    if (loss_count > 0) stats.extra["losses/td_loss"] = loss_sum / static_cast<double>(loss_count);
-    if (config.exploration == "epsilon_greedy") stats.extra["charts/epsilon"] = agent.epsilon();
-    ctx.on_episode(stats);
-    if (episodes % config.checkpoint_every_episodes == 0) ctx.save_checkpoint(state());
-  }
-  ctx.save_checkpoint(state());
-  ctx.save_policy(agent.policy());
+  }, [&] { ctx.save(state(), agent.policy()); });
 }
 
 }  // namespace gaitlab::host

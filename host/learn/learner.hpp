@@ -3,7 +3,10 @@
 // loop itself lives in the learner's own file, CleanRL style.
 #include <algorithm>
 #include <cstdint>
+#include <exception>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
 
 namespace gaitlab::host {
 
@@ -40,6 +43,40 @@ class TrainContext {
   virtual void save_checkpoint(const nlohmann::json& state) = 0;
   // The greedy policy, for policy.json and `hostd eval`.
   virtual void save_policy(const nlohmann::json& policy) = 0;
+  // A checkpoint and the policy of the same state, as a pair: a run that ends at any moment leaves a
+  // policy.json that is the checkpoint's. A run directory writes both before it renames either.
+  virtual void save(const nlohmann::json& state, const nlohmann::json& policy) {
+    save_checkpoint(state);
+    save_policy(policy);
+  }
 };
+
+// Runs a learner's training loop, then `save_final` (the checkpoint and policy of where it stopped),
+// however the loop ends: the budget, Ctrl-C, or an exception — a link error, an allocation failure —
+// which is rethrown after the save. A failed run so loses at most the episode in flight, and `hostd
+// eval` has its policy. Call it after restoring a resumed state: a checkpoint the learner refuses
+// must not be overwritten with a fresh agent's.
+template <typename Loop, typename Save>
+void train_then_save(Loop&& loop, Save&& save_final) {
+  try {
+    loop();
+  } catch (...) {
+    const std::exception_ptr failure = std::current_exception();
+    try {
+      save_final();
+    } catch (const std::exception& save_error) {
+      std::string why = "unknown error";
+      try {
+        std::rethrow_exception(failure);
+      } catch (const std::exception& e) {
+        why = e.what();
+      } catch (...) {
+      }
+      throw std::runtime_error(why + "; and the final checkpoint could not be saved: " + save_error.what());
+    }
+    std::rethrow_exception(failure);
+  }
+  save_final();
+}
 
 }  // namespace gaitlab::host

@@ -41,7 +41,7 @@ const ConfigFields<NeatConfig>& neat_fields() {
   using namespace config_range;
   static const ConfigFields<NeatConfig> fields =
       ConfigFields<NeatConfig>("neat")
-          .integer("population_size", &NeatConfig::population_size, 2)
+          .integer("population_size", &NeatConfig::population_size, 2, config_limit::kMaxPopulation)
           .boolean("bias_input", &NeatConfig::bias_input)
           .boolean("recurrent", &NeatConfig::recurrent)
           .number("initial_weight_range", &NeatConfig::initial_weight_range, non_negative, "is not >= 0")
@@ -743,57 +743,54 @@ void train_neat(const EnvFactory& make_env, const NeatConfig& config, uint64_t s
   }
 
   WorkerPool pool(threads);
-  while (!ctx.should_stop(total_steps, episodes, neat.generation())) {
-    // Every genome of a generation meets the same terrain, each on its own Env built from that seed,
-    // so the scores do not depend on which thread ran which genome.
-    const uint64_t env_seed = mix_seed(seed, 1000 + static_cast<uint64_t>(neat.generation()));
-    const size_t pop = neat.population().size();
-    std::vector<int64_t> steps(pop, 0);
-    std::vector<int64_t> falls(pop, 0);
-    const int max_steps = neat.config().max_episode_steps;
-    const GenerationStats g = neat.epoch(
-        [&](NeatNetwork& net, size_t i) {
-          std::unique_ptr<Env> env = make_env(env_seed);
-          std::vector<float> obs = env->reset();
-          double episode_return = 0.0;
-          for (int t = 0; t < max_steps; ++t) {
-            StepResult r = neat_step(net, *env, obs);
-            ++steps[i];
-            if (r.fell) ++falls[i];
-            episode_return += r.reward;
-            obs = std::move(r.obs);
-            if (r.terminated || r.truncated) break;
-          }
-          return episode_return;
-        },
-        pool);
-    int64_t generation_steps = 0;
-    int64_t generation_falls = 0;
-    for (size_t i = 0; i < pop; ++i) {
-      generation_steps += steps[i];
-      generation_falls += falls[i];
+  train_then_save([&] {
+    while (!ctx.should_stop(total_steps, episodes, neat.generation())) {
+      // Every genome of a generation meets the same terrain, each on its own Env built from that seed,
+      // so the scores do not depend on which thread ran which genome.
+      const uint64_t env_seed = mix_seed(seed, 1000 + static_cast<uint64_t>(neat.generation()));
+      const size_t pop = neat.population().size();
+      std::vector<int64_t> steps(pop, 0);
+      std::vector<int64_t> falls(pop, 0);
+      const int max_steps = neat.config().max_episode_steps;
+      const GenerationStats g = neat.epoch(
+          [&](NeatNetwork& net, size_t i) {
+            std::unique_ptr<Env> env = make_env(env_seed);
+            std::vector<float> obs = env->reset();
+            double episode_return = 0.0;
+            for (int t = 0; t < max_steps; ++t) {
+              StepResult r = neat_step(net, *env, obs);
+              ++steps[i];
+              if (r.fell) ++falls[i];
+              episode_return += r.reward;
+              obs = std::move(r.obs);
+              if (r.terminated || r.truncated) break;
+            }
+            return episode_return;
+          },
+          pool);
+      int64_t generation_steps = 0;
+      int64_t generation_falls = 0;
+      for (size_t i = 0; i < pop; ++i) {
+        generation_steps += steps[i];
+        generation_falls += falls[i];
+      }
+      total_steps += generation_steps;
+      episodes += static_cast<int64_t>(pop);
+      EpisodeStats es;
+      es.episode = g.generation - 1;
+      es.episode_return = g.best_fitness;
+      es.steps = generation_steps;
+      es.total_steps = total_steps;
+      es.falls = generation_falls;
+      es.rollouts = static_cast<int64_t>(pop);
+      es.extra = {{"generation", g.generation},     {"best", g.best_fitness},
+                  {"mean", g.mean_fitness},         {"species", g.species},
+                  {"best_hidden", g.best_hidden},   {"best_connections", g.best_connections},
+                  {"threshold", g.threshold},       {"evaluations", g.evaluations}};
+      ctx.on_episode(es);
+      if (g.generation % neat.config().checkpoint_every_generations == 0) ctx.save(state(), neat.policy());
     }
-    total_steps += generation_steps;
-    episodes += static_cast<int64_t>(pop);
-    EpisodeStats es;
-    es.episode = g.generation - 1;
-    es.episode_return = g.best_fitness;
-    es.steps = generation_steps;
-    es.total_steps = total_steps;
-    es.falls = generation_falls;
-    es.rollouts = static_cast<int64_t>(pop);
-    es.extra = {{"generation", g.generation},     {"best", g.best_fitness},
-                {"mean", g.mean_fitness},         {"species", g.species},
-                {"best_hidden", g.best_hidden},   {"best_connections", g.best_connections},
-                {"threshold", g.threshold},       {"evaluations", g.evaluations}};
-    ctx.on_episode(es);
-    if (g.generation % neat.config().checkpoint_every_generations == 0) {
-      ctx.save_checkpoint(state());
-      ctx.save_policy(neat.policy());
-    }
-  }
-  ctx.save_checkpoint(state());
-  ctx.save_policy(neat.policy());
+  }, [&] { ctx.save(state(), neat.policy()); });
 }
 
 // ---------------------------------------------------------------------------------------------

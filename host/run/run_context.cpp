@@ -1,7 +1,11 @@
 #include "host/run/run_context.hpp"
 
-#include <csignal>
+#include <fcntl.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstring>
 
 namespace gaitlab::host {
 
@@ -11,10 +15,32 @@ std::atomic<bool>& stop_requested() {
 }
 
 namespace {
-extern "C" void on_stop_signal(int) { stop_requested().store(true); }
+int g_stop_pipe[2] = {-1, -1};
+
+extern "C" void on_stop_signal(int) {
+  stop_requested().store(true);
+  const int saved = errno;  // write() may change it under the interrupted code
+  if (g_stop_pipe[1] >= 0) {
+    const ssize_t n = ::write(g_stop_pipe[1], "!", 1);
+    (void)n;  // a full pipe is already readable
+  }
+  errno = saved;
+}
+
+nlohmann::json stamped(const nlohmann::json& state, int64_t log_lines) {
+  nlohmann::json s = state;
+  s["log_lines"] = log_lines;
+  return s;
+}
 }  // namespace
 
+int stop_wake_fd() { return g_stop_pipe[0]; }
+
 void install_stop_handlers() {
+  // Non-blocking both ends: a handler never blocks on a full pipe, a reader never on an empty one.
+  if (g_stop_pipe[0] < 0 && ::pipe2(g_stop_pipe, O_CLOEXEC | O_NONBLOCK) != 0) {
+    throw std::runtime_error(std::string("pipe2: ") + std::strerror(errno));
+  }
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
@@ -92,7 +118,13 @@ void RunContext::on_episode(const EpisodeStats& s) {
   std::fflush(out_);
 }
 
-void RunContext::save_checkpoint(const nlohmann::json& state) { run_.write_checkpoint(state); }
+void RunContext::save_checkpoint(const nlohmann::json& state) {
+  run_.write_checkpoint(stamped(state, run_.log_lines()));
+}
+
+void RunContext::save(const nlohmann::json& state, const nlohmann::json& policy) {
+  run_.write_checkpoint_and_policy(stamped(state, run_.log_lines()), policy);
+}
 
 void RunContext::save_policy(const nlohmann::json& policy) { run_.write_policy(policy); }
 

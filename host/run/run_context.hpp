@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <stdexcept>
 
 #include "host/learn/learner.hpp"
 #include "host/run/run_dir.hpp"
@@ -21,6 +22,15 @@ struct Budget {
 // Set by the SIGINT/SIGTERM handler; the loop notices it between steps, checkpoints and returns.
 std::atomic<bool>& stop_requested();
 void install_stop_handlers();
+// Readable once a stop was requested (the handler writes to a pipe), for a wait that poll()s; -1
+// before install_stop_handlers().
+int stop_wake_fd();
+
+// Ctrl-C arrived while nothing could be checkpointed yet (connecting to the robot): hostd exits 130.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 class RunContext : public TrainContext {
  public:
@@ -30,6 +40,9 @@ class RunContext : public TrainContext {
   void on_episode(const EpisodeStats& stats) override;
   void save_checkpoint(const nlohmann::json& state) override;
   void save_policy(const nlohmann::json& policy) override;
+  // Both files as a pair; the checkpoint records how many lines of log.jsonl it covers
+  // ("log_lines"), so a resume can drop the lines of episodes it does not hold.
+  void save(const nlohmann::json& state, const nlohmann::json& policy) override;
 
   // Why the loop stopped, for the final message: "steps", "episodes", "generations", "minutes",
   // "interrupted".

@@ -1,13 +1,20 @@
 #include "host/run/run_dir.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <stdexcept>
-#include <sys/wait.h>
+
+#include "host/config/config_error.hpp"
+#include "host/config/json_file.hpp"
 
 namespace gaitlab::host {
 
@@ -15,44 +22,98 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + path.string() + ": " + std::strerror(errno));
-  return std::string(std::istreambuf_iterator<char>(in), {});
+// Every temporary file a run directory ever holds ends in this, so that opening a run can remove
+// what a kill -9 left behind without knowing which write it interrupted.
+constexpr const char* kTmp = ".tmp";
+
+[[noreturn]] void fail(const std::string& what, const fs::path& path, int err) {
+  throw std::runtime_error(what + " " + path.string() + ": " + std::strerror(err));
 }
 
-nlohmann::json parse_file(const fs::path& path) {
-  const std::string text = read_file(path);
-  try {
-    return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw std::runtime_error(path.string() + " is not valid JSON: " + e.what());
-  }
-}
-
-}  // namespace
-
-void atomic_write(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(errno));
+void write_all(int fd, const std::string& text, const fs::path& path) {
   size_t done = 0;
   while (done < text.size()) {
     const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(err));
+      fail("cannot write", path, errno);
     }
     done += static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    throw std::runtime_error("cannot flush " + tmp.string() + ": " + std::strerror(errno));
+}
+
+void sync_directory(const fs::path& dir) {
+  const Fd fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (fd.get() < 0) fail("cannot open directory", dir, errno);
+  if (::fsync(fd.get()) != 0) fail("cannot flush directory", dir, errno);
+}
+
+// `text` in `path`.tmp, on the disk; returns the temporary's path.
+fs::path write_temp(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + kTmp;
+  Fd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+  if (fd.get() < 0) fail("cannot write", tmp, errno);
+  write_all(fd.get(), text, tmp);
+  if (::fsync(fd.get()) != 0) fail("cannot flush", tmp, errno);
+  if (::close(fd.release()) != 0) fail("cannot flush", tmp, errno);
+  return tmp;
+}
+
+void rename_over(const fs::path& tmp, const fs::path& path) {
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    throw std::runtime_error("cannot rename " + tmp.string() + " to " + path.string() + ": " +
+                             std::strerror(errno));
   }
+}
+
+void remove_stale_temporaries(const fs::path& dir) {
   std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() > std::strlen(kTmp) && name.ends_with(kTmp)) fs::remove(e.path(), ec);
+  }
+}
+
+// Takes the run's lock, or names the process that holds it.
+Fd lock_run(const fs::path& dir) {
+  const fs::path path = dir / "lock";
+  Fd fd(::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644));
+  if (fd.get() < 0) fail("cannot open", path, errno);
+  if (::flock(fd.get(), LOCK_EX | LOCK_NB) != 0) {
+    if (errno != EWOULDBLOCK) fail("cannot lock", path, errno);
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd.get(), buf, sizeof buf - 1, 0);
+    std::string holder = n > 0 ? std::string(buf, static_cast<size_t>(n)) : "?";
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+    throw ConfigError("run directory " + dir.string() + " is in use by another hostd (pid " + holder +
+                      "; its lock is " + path.string() + ")");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd.get(), 0) != 0) fail("cannot write", path, errno);
+  if (::pwrite(fd.get(), pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    fail("cannot write", path, errno);
+  }
+  return fd;
+}
+
+}  // namespace
+
+Fd& Fd::operator=(Fd&& other) noexcept {
+  if (this != &other) {
+    reset();
+    fd_ = other.release();
+  }
+  return *this;
+}
+
+void Fd::reset() noexcept {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
+void atomic_write(const fs::path& path, const std::string& text) {
+  rename_over(write_temp(path, text), path);
+  sync_directory(path.parent_path().empty() ? fs::path(".") : path.parent_path());
 }
 
 std::string make_run_id(const std::string& task, const std::string& learner, uint64_t seed) {
@@ -61,48 +122,104 @@ std::string make_run_id(const std::string& task, const std::string& learner, uin
   return task + "__" + learner + "__" + std::to_string(seed) + "__" + std::to_string(secs);
 }
 
-RunDir::RunDir(fs::path dir) : dir_(std::move(dir)) {
-  fs::create_directories(dir_ / "checkpoints");
-  log_.open(log_path(), std::ios::app);
-  if (!log_) throw std::runtime_error("cannot open " + log_path().string() + ": " + std::strerror(errno));
+RunDir::RunDir(fs::path dir, Fd lock) : dir_(std::move(dir)), lock_(std::move(lock)) {
+  std::error_code ec;
+  fs::create_directories(dir_ / "checkpoints", ec);
+  if (ec) throw std::runtime_error("cannot create " + (dir_ / "checkpoints").string() + ": " + ec.message());
+  open_log();
+  log_lines_ = static_cast<int64_t>(read_log().size());
+}
+
+void RunDir::open_log() {
+  log_ = Fd(::open(log_path().c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644));
+  if (log_.get() < 0) fail("cannot open", log_path(), errno);
 }
 
 RunDir RunDir::create(const fs::path& root, const std::string& id) {
-  const fs::path dir = root / id;
-  if (fs::exists(dir)) throw std::runtime_error("run directory " + dir.string() + " already exists");
-  fs::create_directories(dir);
-  return RunDir(dir);
+  std::error_code ec;
+  if (fs::exists(root, ec) && !fs::is_directory(root, ec)) {
+    throw ConfigError("--run-dir " + excerpt(root.string()) + " is not a directory");
+  }
+  fs::create_directories(root, ec);
+  if (ec) throw ConfigError("--run-dir " + excerpt(root.string()) + ": cannot be created (" + ec.message() + ")");
+  // mkdir is the arbiter: of two hostds starting in the same second, each gets a directory of its own.
+  for (int n = 1;; ++n) {
+    const fs::path dir = root / (n == 1 ? id : id + "-" + std::to_string(n));
+    if (::mkdir(dir.c_str(), 0755) == 0) return RunDir(dir, lock_run(dir));
+    if (errno != EEXIST) fail("cannot create run directory", dir, errno);
+  }
+}
+
+namespace {
+void require_run(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_regular_file(dir / "config.json", ec)) {
+    throw ConfigError(excerpt(dir.string()) + " is not a run directory (no config.json)");
+  }
+}
+}  // namespace
+
+nlohmann::json read_run_config(const fs::path& dir) {
+  require_run(dir);
+  return read_json_file(dir / "config.json", "run config");
+}
+
+std::optional<nlohmann::json> read_run_checkpoint(const fs::path& dir) {
+  std::error_code ec;
+  const fs::path path = RunDir::checkpoint_path_of(dir);
+  if (!fs::exists(path, ec)) return std::nullopt;
+  return read_json_file(path, "checkpoint");
 }
 
 RunDir RunDir::open(const fs::path& dir) {
-  if (!fs::is_regular_file(dir / "config.json")) {
-    throw std::runtime_error(dir.string() + " is not a run directory (no config.json)");
-  }
-  return RunDir(dir);
+  require_run(dir);
+  Fd lock = lock_run(dir);
+  // Only a writer holding the lock creates temporaries, and none holds it now: these are a kill's.
+  remove_stale_temporaries(dir);
+  remove_stale_temporaries(dir / "checkpoints");
+  return RunDir(dir, std::move(lock));
 }
 
 void RunDir::write_config(const nlohmann::json& config) const {
   atomic_write(dir_ / "config.json", config.dump(2) + "\n");
 }
 
-nlohmann::json RunDir::read_config() const { return parse_file(dir_ / "config.json"); }
+nlohmann::json RunDir::read_config() const { return read_run_config(dir_); }
 
 void RunDir::append_log(const nlohmann::json& line) {
-  log_ << line.dump() << '\n';
-  log_.flush();
+  // One write() per line: O_APPEND keeps it whole against `tail -f`, and a short or failed write is
+  // an error here, not a line quietly missing at the end of the run.
+  write_all(log_.get(), line.dump() + "\n", log_path());
+  ++log_lines_;
+}
+
+void RunDir::rollback_log(std::optional<int64_t> keep) {
+  std::vector<nlohmann::json> lines = read_log();
+  if (keep && *keep >= 0 && static_cast<size_t>(*keep) < lines.size()) lines.resize(static_cast<size_t>(*keep));
+  std::string text;
+  for (const auto& l : lines) text += l.dump() + "\n";
+  atomic_write(log_path(), text);
+  open_log();  // the old descriptor points at the file the rename replaced
+  log_lines_ = static_cast<int64_t>(lines.size());
 }
 
 void RunDir::write_checkpoint(const nlohmann::json& state) const {
   atomic_write(checkpoint_path(), state.dump() + "\n");
 }
 
-std::optional<nlohmann::json> RunDir::read_checkpoint() const {
-  if (!fs::exists(checkpoint_path())) return std::nullopt;
-  return parse_file(checkpoint_path());
-}
+std::optional<nlohmann::json> RunDir::read_checkpoint() const { return read_run_checkpoint(dir_); }
 
 void RunDir::write_policy(const nlohmann::json& policy) const {
   atomic_write(policy_path(), policy.dump(2) + "\n");
+}
+
+void RunDir::write_checkpoint_and_policy(const nlohmann::json& state, const nlohmann::json& policy) const {
+  const fs::path checkpoint_tmp = write_temp(checkpoint_path(), state.dump() + "\n");
+  const fs::path policy_tmp = write_temp(policy_path(), policy.dump(2) + "\n");
+  rename_over(checkpoint_tmp, checkpoint_path());
+  rename_over(policy_tmp, policy_path());
+  sync_directory(checkpoint_path().parent_path());
+  sync_directory(dir_);
 }
 
 std::vector<nlohmann::json> RunDir::read_log() const {
@@ -120,10 +237,17 @@ std::vector<nlohmann::json> RunDir::read_log() const {
   return lines;
 }
 
+void RunDir::discard() {
+  log_.reset();
+  std::error_code ec;
+  fs::remove_all(dir_, ec);
+  lock_.reset();
+}
+
 bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::string& title,
                 std::string* error) {
   // gnuplot reads a plain table; the jsonl log stays the one source of truth.
-  const fs::path table = png.string() + ".dat";
+  const fs::path table = png.string() + ".dat" + kTmp;
   {
     std::ifstream in(log_jsonl);
     std::ofstream out(table);
@@ -135,6 +259,12 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
             << j.value("episode_return", 0.0) << '\n';
       } catch (const nlohmann::json::exception&) {
       }
+    }
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(table, ec);
+      throw std::runtime_error("cannot write " + table.string() + " (is the disk full?)");
     }
   }
   const std::string plot =
@@ -150,13 +280,18 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
 }
 
 bool render_gnuplot(const fs::path& png, const std::string& commands, std::string* error) {
-  const fs::path tmp_png = png.string() + ".tmp.png";
+  const fs::path tmp_png = png.string() + kTmp;
   const std::string script = "set terminal pngcairo size 900,500 noenhanced\n"
                              "set output '" + tmp_png.string() + "'\n" + commands;
-  const fs::path script_path = png.string() + ".gp";
-  {
-    std::ofstream s(script_path);
-    s << script;
+  const fs::path script_path = png.string() + ".gp" + kTmp;
+  std::error_code ec;
+  try {
+    const Fd fd(::open(script_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+    if (fd.get() < 0) fail("cannot write", script_path, errno);
+    write_all(fd.get(), script, script_path);
+  } catch (...) {
+    fs::remove(script_path, ec);
+    throw;
   }
   const std::string cmd = "gnuplot '" + script_path.string() + "' 2>&1";
   FILE* p = ::popen(cmd.c_str(), "r");
@@ -166,7 +301,6 @@ bool render_gnuplot(const fs::path& png, const std::string& commands, std::strin
     while (std::fgets(buf, sizeof buf, p)) output += buf;
   }
   const int status = p ? ::pclose(p) : -1;
-  std::error_code ec;
   fs::remove(script_path, ec);
   if (status != 0 || !fs::exists(tmp_png)) {
     fs::remove(tmp_png, ec);

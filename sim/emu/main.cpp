@@ -275,7 +275,13 @@ int main(int argc, char** argv) {
   bench->add_option("--robot", bench_options.robot, "robot model (mega, brat)");
   bench->add_option("--seconds", bench_seconds, "wall seconds to run")->check(CLI::PositiveNumber);
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help exits 0; CLI11's own failure codes (104, 105, ...) mean nothing to a caller: a bad
+    // command line is 2, as everywhere in the project.
+    return app.exit(e) == 0 ? 0 : 2;
+  }
 
   try {
     if (*bench) {
