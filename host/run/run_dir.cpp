@@ -224,6 +224,8 @@ void RunDir::write_checkpoint_and_policy(const nlohmann::json& state, const nloh
 
 std::vector<nlohmann::json> RunDir::read_log() const {
   std::vector<nlohmann::json> lines;
+  std::error_code ec;
+  if (!fs::is_regular_file(log_path(), ec)) return lines;  // a device (say /dev/full) never ends
   std::ifstream in(log_path());
   std::string line;
   while (std::getline(in, line)) {

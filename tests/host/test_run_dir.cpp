@@ -29,7 +29,7 @@ TEST_CASE("atomic_write replaces the file whole and leaves no temporary behind")
   fs::remove_all(dir);
 }
 
-TEST_CASE("a run directory is never overwritten and resumes from its checkpoint") {
+TEST_CASE("a run directory is never overwritten (a taken id gets a suffix) and resumes from its checkpoint") {
   const fs::path root = fresh_dir("runs");
   {
     RunDir run = RunDir::create(root, "r1");
@@ -37,12 +37,14 @@ TEST_CASE("a run directory is never overwritten and resumes from its checkpoint"
     run.write_checkpoint({{"episode", 7}});
     run.append_log({{"episode", 0}, {"reward_window", 0.1}});
   }
-  CHECK_THROWS_WITH(RunDir::create(root, "r1"), Catch::Contains("already exists"));
+  CHECK(RunDir::create(root, "r1").path().filename() == "r1-2");
   RunDir again = RunDir::open(root / "r1");
   CHECK(again.read_config()["seed"] == 3);
   REQUIRE(again.read_checkpoint());
   CHECK((*again.read_checkpoint())["episode"] == 7);
   CHECK_THROWS_WITH(RunDir::open(root / "nothing"), Catch::Contains("not a run directory"));
+  fs::create_directories(root / "empty");
+  CHECK_THROWS_WITH(RunDir::open(root / "empty"), Catch::Contains("not a run directory"));
   fs::remove_all(root);
 }
 
