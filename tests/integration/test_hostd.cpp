@@ -10,52 +10,13 @@
 #include <random>
 
 #include "tests/integration/child_process.hpp"
+#include "tests/integration/hostd_support.hpp"
 #include "tests/integration/test_support.hpp"
 
 using namespace gaitlab::test;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::vector<nlohmann::json> read_jsonl(const fs::path& path) {
-  std::vector<nlohmann::json> lines;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    try {
-      lines.push_back(nlohmann::json::parse(line));
-    } catch (const nlohmann::json::exception&) {
-    }
-  }
-  return lines;
-}
-
-// The single run directory hostd created under `root`, once it exists.
-std::optional<fs::path> run_dir_in(const fs::path& root) {
-  if (!fs::exists(root)) return std::nullopt;
-  for (const auto& e : fs::directory_iterator(root)) return e.path();
-  return std::nullopt;
-}
-
-// Polls a file the child writes until it has `n` JSON lines.
-bool wait_log_lines(const fs::path& root, size_t n, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (auto dir = run_dir_in(root); dir && read_jsonl(*dir / "log.jsonl").size() >= n) return true;
-    std::this_thread::sleep_for(20ms);
-  }
-  return false;
-}
-
-struct Emulator {
-  explicit Emulator(const fs::path& dir, int seed = 1)
-      : pty(dir / "pty"),
-        process({bin("gaitlab-emu"), "--robot", "mega", "--pty", pty.string(), "--seed", std::to_string(seed)}) {
-    REQUIRE(process.wait_stdout_contains("\"listening\"", 10s));
-  }
-  fs::path pty;
-  ChildProcess process;
-};
 
 size_t count_of(const std::string& text, const std::string& needle) {
   size_t n = 0;
@@ -246,6 +207,69 @@ TEST_CASE("bad command lines and configs exit 2 and name the key and the value")
     for (const auto& m : c.mentions) CHECK_THAT(p.err() + p.out(), Catch::Contains(m));
   }
   CHECK_FALSE(fs::exists(fs::path("runs") / "never"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("budgets, ports, config sizes and resume targets that cannot work exit 2 naming the flag or key and the value") {
+  const fs::path dir = fresh_dir("gaitlab-it", "badinput");
+  const fs::path runs = dir / "runs";
+  std::ofstream(dir / "overflow.json") << R"({"dqn": {"learning_rate": 1e400}})";
+  std::ofstream(dir / "wide.json") << R"({"dqn": {"hidden": [100000000]}})";
+  std::ofstream(dir / "buffer.json") << R"({"dqn": {"buffer_size": 2000000000}})";
+  std::ofstream(dir / "afile") << "x";
+  fs::create_directories(dir / "empty");
+  fs::create_directories(dir / "torn" / "checkpoints");
+  std::ofstream(dir / "torn" / "config.json") << R"({"learner": "dqn", "task_name": "mega-balance", "run": {"seed": 1}})";
+  std::ofstream(dir / "torn" / "checkpoints" / "latest.json") << R"({"loop": )";
+  const std::string train = bin("hostd");
+  struct Case {
+    std::vector<std::string> args;
+    std::vector<std::string> mentions;
+  };
+  const std::vector<Case> cases = {
+      {{train, "train", "--steps", "-1"}, {"--steps", "-1"}},
+      {{train, "train", "--episodes", "-3"}, {"--episodes", "-3"}},
+      {{train, "train", "--minutes", "-1"}, {"--minutes", "-1"}},
+      {{train, "train", "--minutes", "nan"}, {"--minutes", "nan"}},
+      {{train, "train", "--minutes", "inf"}, {"--minutes", "inf"}},
+      {{train, "train", "--steps", "73786976294838206464"}, {"--steps", "73786976294838206464"}},
+      {{train, "bench", "walker-steps", "--seconds", "nan"}, {"--seconds", "nan"}},
+      {{train, "train", "--baud", "0"}, {"--baud", "0"}},
+      {{train, "train", "--port", "tcp://nohost"}, {"--port", "tcp://nohost"}},
+      {{train, "train", "--port", "tcp://:5760"}, {"tcp://:5760", "no host"}},
+      {{train, "train", "--port", "tcp://h:99999"}, {"tcp://h:99999", "99999"}},
+      {{train, "probe", "--port", "tcp://h:x"}, {"tcp://h:x"}},
+      {{train, "train", "--config", dir.string()}, {dir.string(), "is a directory"}},
+      {{train, "train", "--config", (dir / "overflow.json").string()}, {"overflow.json", "1e400"}},
+      {{train, "train", "--config", (dir / "wide.json").string()}, {"dqn.hidden", "100000000"}},
+      {{train, "train", "--config", (dir / "buffer.json").string()}, {"dqn.buffer_size", "2000000000"}},
+      {{train, "train", "--resume", (dir / "missing").string()}, {"--resume", "missing"}},
+      {{train, "train", "--resume", (dir / "empty").string()}, {"--resume", "empty"}},
+      {{train, "train", "--resume", (dir / "torn").string()}, {"latest.json", "not valid JSON"}},
+      {{train, "train", "--run-dir", (dir / "afile").string()}, {"--run-dir", "afile"}},
+      {{bin("gaitlab-emu"), "--bogus"}, {"--bogus"}},
+      {{bin("gaitlab-emu"), "--robot", "mega", "--pty", (dir / "p").string(), "--heartbeat-timeout-ms", "1"},
+       {"--heartbeat-timeout-ms"}},
+  };
+  for (const auto& c : cases) {
+    std::vector<std::string> args = c.args;
+    if (args[1] == "train") args.insert(args.end(), {"--run-dir", runs.string()});
+    if (c.args.size() > 3 && c.args[2] == "--run-dir") args = c.args;
+    ChildProcess p(args);
+    const auto code = p.wait_exit(20s);
+    INFO(c.args[1] << " " << c.args[2] << " -> " << p.err());
+    CHECK(code == 2);
+    for (const auto& m : c.mentions) CHECK_THAT(p.err() + p.out(), Catch::Contains(m));
+  }
+  CHECK(fs::is_empty(dir / "empty"));
+  CHECK_FALSE(run_dir_in(runs));  // nothing refused left a run directory behind
+
+  // A 4 MB value in a config comes back as an excerpt of it, not whole.
+  std::ofstream(dir / "huge.json") << R"({"dqn": {"temperature": ")" << std::string(4 << 20, 'x') << R"("}})";
+  ChildProcess huge({train, "train", "--config", (dir / "huge.json").string(), "--run-dir", runs.string()});
+  REQUIRE(huge.wait_exit(20s) == 2);
+  CHECK_THAT(huge.err(), Catch::Contains("dqn.temperature"));
+  CHECK(huge.err().size() < 500);
   fs::remove_all(dir);
 }
 
