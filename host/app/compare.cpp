@@ -170,6 +170,9 @@ int run_compare(const CompareArgs& args) {
 
   const double threshold =
       args.threshold ? *args.threshold : simulated_task_factory(args.task, "ars")(1)->spec().solved_return;
+  if (std::error_code ec; fs::exists(args.runs_root, ec) && !fs::is_directory(args.runs_root, ec)) {
+    throw ConfigError("--run-dir " + excerpt(args.runs_root.string()) + " is not a directory");
+  }
   const fs::path dir = args.runs_root / make_run_id(args.task, "compare", static_cast<uint64_t>(args.seeds));
   if (fs::exists(dir)) throw std::runtime_error("compare directory " + dir.string() + " already exists");
   fs::create_directories(dir);

@@ -13,6 +13,7 @@
 #include "host/learn/dqn.hpp"
 #include "host/run/run_context.hpp"
 #include "host/run/run_dir.hpp"
+#include "tests/integration/test_support.hpp"
 
 using namespace gaitlab;
 using namespace gaitlab::host;
@@ -20,12 +21,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("gaitlab-test-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path fresh_dir(const std::string& name) { return gaitlab::test::fresh_dir("gaitlab-test", name); }
 
 // A level Mega that answers `commands_left` commands, then loses its link as an unplugged cable does.
 class FailingMega : public Robot {

@@ -257,7 +257,7 @@ TEST_CASE("budgets, ports, config sizes and resume targets that cannot work exit
     if (c.args.size() > 3 && c.args[2] == "--run-dir") args = c.args;
     ChildProcess p(args);
     const auto code = p.wait_exit(20s);
-    INFO(c.args[1] << " " << c.args[2] << " -> " << p.err());
+    INFO(c.args[1] << " " << (c.args.size() > 2 ? c.args[2] : "") << " -> " << p.err());
     CHECK(code == 2);
     for (const auto& m : c.mentions) CHECK_THAT(p.err() + p.out(), Catch::Contains(m));
   }
