@@ -62,7 +62,9 @@ void remove_stale_emulator_dirs(const fs::path& tmp) {
     }
     const pid_t owner = pid_in_name(name);
     if (owner > 0 && (::kill(owner, 0) == 0 || errno != ESRCH)) continue;  // its hostd still runs
-    if (holds_nothing(e.path())) fs::remove_all(e.path(), ec);
+    // A folder named with a dead hostd's pid is that hostd's alone (its pty link, a temporary events
+    // log); one from before pids were in the names goes only when nothing is in it.
+    if (owner > 0 || holds_nothing(e.path())) fs::remove_all(e.path(), ec);
   }
 }
 

@@ -39,8 +39,8 @@ class EmulatorProcess {
 };
 
 // Removes the folders under `tmp` that an EmulatorProcess of a dead hostd left behind (kill -9 runs
-// no destructor): "gaitlab-emu-<pid>-*" of this user whose pid is gone, holding nothing but a dangling
-// pty link. Every EmulatorProcess calls it on /tmp before making its own.
+// no destructor): "gaitlab-emu-<pid>-*" of this user whose pid is gone, and older "gaitlab-emu-*"
+// holding nothing but a dangling pty link. Every EmulatorProcess calls it on /tmp before making its own.
 void remove_stale_emulator_dirs(const std::filesystem::path& tmp);
 
 // Directory of the running executable (/proc/self/exe), where the sibling programs live.

@@ -199,23 +199,28 @@ TEST_CASE("an unparsable checkpoint is a configuration error naming the file") {
   fs::remove_all(root);
 }
 
-TEST_CASE("stale emulator folders of a dead hostd are removed, a live one's and non-empty ones kept") {
+TEST_CASE("stale emulator folders of a dead hostd are removed, a live one's and unknown non-empty ones kept") {
   const fs::path tmp = fresh_dir("emu-dirs");
   const pid_t dead = ::fork();
   if (dead == 0) ::_exit(0);
   REQUIRE(::waitpid(dead, nullptr, 0) == dead);
   const fs::path stale = tmp / ("gaitlab-emu-" + std::to_string(dead) + "-aaaaaa");
   const fs::path live = tmp / ("gaitlab-emu-" + std::to_string(::getpid()) + "-bbbbbb");
-  const fs::path full = tmp / ("gaitlab-emu-" + std::to_string(dead) + "-cccccc");
-  for (const auto& d : {stale, live, full}) {
+  const fs::path with_events = tmp / ("gaitlab-emu-" + std::to_string(dead) + "-cccccc");
+  const fs::path old_empty = tmp / "gaitlab-emu-dddddd";  // named by a hostd before pids were in names
+  const fs::path old_full = tmp / "gaitlab-emu-eeeeee";
+  for (const auto& d : {stale, live, with_events, old_empty, old_full}) {
     fs::create_directories(d);
     fs::create_symlink("/dev/pts/nonexistent", d / "pty");
   }
-  std::ofstream(full / "events.jsonl") << "{}\n";
+  std::ofstream(with_events / "events.jsonl") << "{}\n";
+  std::ofstream(old_full / "events.jsonl") << "{}\n";
   remove_stale_emulator_dirs(tmp);
   CHECK_FALSE(fs::exists(stale));
+  CHECK_FALSE(fs::exists(with_events));
+  CHECK_FALSE(fs::exists(old_empty));
   CHECK(fs::exists(live));
-  CHECK(fs::exists(full));
+  CHECK(fs::exists(old_full));
   fs::remove_all(tmp);
 }
 
