@@ -25,10 +25,10 @@ namespace {
 
 void check_backend_flags(const ConnectOptions& c, bool emulate) {
   if (c.port && emulate) {
-    throw ConfigError("--port " + *c.port + " and --emulate: choose one robot (a port, or the emulator)");
+    throw ConfigError("--port " + excerpt(*c.port) + " and --emulate: choose one robot (a port, or the emulator)");
   }
   if (c.port && c.in_process) {
-    throw ConfigError("--in-process runs the emulator inside hostd; it cannot go with --port " + *c.port);
+    throw ConfigError("--in-process runs the emulator inside hostd; it cannot go with --port " + excerpt(*c.port));
   }
 }
 
@@ -82,7 +82,7 @@ std::string default_task(const std::string& robot) { return robot == "brat" ? "b
 // Which robot, task, learner and backend go together; the message names the one that does not fit.
 void check_task_fits(const TrainConfig& c, const ConnectOptions& connect) {
   if (c.task == "walker" && connect.port) {
-    throw ConfigError("--task walker is simulated only (in-process); it cannot go with --port " + *connect.port);
+    throw ConfigError("--task walker is simulated only (in-process); it cannot go with --port " + excerpt(*connect.port));
   }
   if (c.task == "mega-balance" && c.robot != "mega") {
     throw ConfigError("--task mega-balance is the Mega biped's; --robot " + c.robot + " runs brat-walk");
