@@ -1,8 +1,8 @@
-# brat-node's parts (firmware/pi, docs/brat.md) against fakes: a scripted SSC-32 link, a fake I2C
-# bus, in-memory host queues; no hardware, no processes.
+# brat-node's parts (firmware/pi, docs/brat.md) and common/hmac_sha256 against fakes: a scripted
+# SSC-32 link, a fake I2C bus, in-memory host queues; no hardware, no processes.
 gaitlab_add_test(test_pi LABEL unit
   SOURCES test_brat_config.cpp test_ssc32_driver.cpp test_mpu6050.cpp test_brat_hal.cpp
-          test_host_link.cpp
+          test_host_link.cpp test_hmac_sha256.cpp
   LIBS gaitlab_pi)
 # The real brat-node binary (--self-test, usage errors and exit codes, a live session against a
 # pty SSC-32, a socket MPU6050 and a TCP host) and the tty backends on ptys.
