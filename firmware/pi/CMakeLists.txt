@@ -10,9 +10,16 @@ add_library(gaitlab_pi STATIC
   mpu6050.cpp
   brat_hal.cpp
   host_link.cpp
+  tcp_host_link.cpp
   cli_options.cpp
   self_test.cpp)
-target_link_libraries(gaitlab_pi PUBLIC gaitlab_node gaitlab_common nlohmann_json::nlohmann_json)
+target_link_libraries(gaitlab_pi PUBLIC gaitlab_node gaitlab_common gaitlab_secret_file
+  nlohmann_json::nlohmann_json)
+
+# The link's shared secret, read by brat-node and by hostd alike (one reader, one set of rules);
+# the standard library only, so hostd takes nothing else of brat-node with it.
+add_library(gaitlab_secret_file STATIC secret_file.cpp)
+target_include_directories(gaitlab_secret_file PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_executable(brat-node main.cpp)
 target_link_libraries(brat-node PRIVATE gaitlab_pi)

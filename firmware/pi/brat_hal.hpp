@@ -47,11 +47,14 @@ class BratHal final : public node::Hal {
   void joints_stop() override;
   bool accel_read(int16_t raw[3]) override;
   void on_event(node::Event event, uint16_t detail) override;
+  // What the node's HEARTBEATs carry for the owning connection to answer (HostLink::challenge).
+  uint32_t link_challenge() { return link_challenge_; }
 
   // --- the host link's side ---
   void push_from_host(const uint8_t* data, size_t len);
   size_t take_for_host(uint8_t* out, size_t cap);
   size_t pending_for_host() const { return to_host_.size(); }
+  void set_link_challenge(uint32_t challenge) { link_challenge_ = challenge; }
 
   // --- the main loop's side ---
   // Call after every Node::poll(): raises FAULT ControllerSilent once when the SSC-32 stops
@@ -87,6 +90,7 @@ class BratHal final : public node::Hal {
   bool controller_fault_pending_ = false;
   Ssc32Status last_error_ = Ssc32Status::Ok;
   bool session_started_ = false;
+  uint32_t link_challenge_ = 0;
 };
 
 }  // namespace gaitlab::pi

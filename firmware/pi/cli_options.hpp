@@ -23,6 +23,7 @@ struct CliOptions {
   std::optional<std::string> link;    // serial device
   int link_baud = kDefaultLinkBaud;
   std::optional<std::string> listen;  // tcp://HOST:PORT
+  std::optional<std::string> secret_file;  // the TCP link's shared secret (docs/brat.md)
   bool self_test = false;
   bool help = false;
 };

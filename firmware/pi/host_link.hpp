@@ -1,6 +1,7 @@
 #pragma once
 // The link to hostd: a serial port (the Pi's USB gadget /dev/ttyGS0, or a UART) or a TCP listener
-// that serves one host at a time. Non-blocking plain POSIX; the main loop polls the descriptors.
+// (tcp_host_link.hpp) that serves one owning host at a time. Non-blocking plain POSIX; the main
+// loop polls the descriptors.
 #include <poll.h>
 
 #include <chrono>
@@ -19,18 +20,24 @@ class HostLink {
 
   virtual ~HostLink() = default;
   virtual void add_poll_fds(std::vector<pollfd>& fds) const = 0;
-  // Non-blocking: takes a waiting connection (TCP) and returns what arrived, 0 when nothing did.
+  // Non-blocking: returns what arrived for the node, 0 when nothing did. Call it until it returns
+  // 0 once per main-loop pass, before Node::poll().
   virtual size_t read(uint8_t* buf, size_t cap) = 0;
   // Non-blocking: sends what the peer takes now, keeps the rest for the next call.
   virtual void write(const uint8_t* data, size_t len) = 0;
   virtual bool connected() const = 0;
   virtual std::string describe() const = 0;
+  // What the node's HEARTBEATs carry as challenge (Hal::link_challenge): the owning connection's
+  // on a TCP link with a secret, else 0.
+  virtual uint32_t challenge() const { return 0; }
+  // Told after every Node::poll(): whether the node is in a session. A TCP link lets another
+  // connection's HELLO in only while it is not (or with a take-over).
+  virtual void set_node_in_session(bool in_session) { (void)in_session; }
 
  protected:
-  // Sends pending_ on fd; false when the descriptor failed (not merely full).
-  bool flush_pending(int fd);
-  void queue(const uint8_t* data, size_t len);
-  std::vector<uint8_t> pending_;
+  // Sends pending on fd; false when the descriptor failed (not merely full).
+  static bool flush_pending(int fd, std::vector<uint8_t>& pending);
+  static void queue(std::vector<uint8_t>& pending, const uint8_t* data, size_t len);
 };
 
 class SerialHostLink final : public HostLink {
@@ -53,6 +60,7 @@ class SerialHostLink final : public HostLink {
   std::string path_;
   int baud_;
   int fd_ = -1;
+  std::vector<uint8_t> pending_;
   LogSink log_;
   bool hangup_reported_ = false;
   std::chrono::steady_clock::time_point next_reopen_{};
@@ -64,29 +72,5 @@ struct ListenAddress {
 };
 // "tcp://HOST:PORT" (PORT 0 picks a free one). Throws std::invalid_argument naming the URL.
 ListenAddress parse_listen_url(const std::string& url);
-
-class TcpHostLink final : public HostLink {
- public:
-  TcpHostLink(const ListenAddress& address, LogSink log = {});  // throws std::runtime_error
-  ~TcpHostLink() override;
-  TcpHostLink(const TcpHostLink&) = delete;
-  TcpHostLink& operator=(const TcpHostLink&) = delete;
-  void add_poll_fds(std::vector<pollfd>& fds) const override;
-  size_t read(uint8_t* buf, size_t cap) override;
-  void write(const uint8_t* data, size_t len) override;
-  bool connected() const override { return client_fd_ >= 0; }
-  std::string describe() const override;
-  uint16_t port() const { return port_; }  // the bound port (useful with port 0)
-
- private:
-  void accept_waiting();
-  void drop_client(const std::string& why);
-
-  std::string host_;
-  uint16_t port_ = 0;
-  int listen_fd_ = -1;
-  int client_fd_ = -1;
-  LogSink log_;
-};
 
 }  // namespace gaitlab::pi

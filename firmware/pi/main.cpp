@@ -16,8 +16,10 @@
 #include "firmware/pi/host_link.hpp"
 #include "firmware/pi/i2c_bus.hpp"
 #include "firmware/pi/mpu6050.hpp"
+#include "firmware/pi/secret_file.hpp"
 #include "firmware/pi/self_test.hpp"
 #include "firmware/pi/ssc32_driver.hpp"
+#include "firmware/pi/tcp_host_link.hpp"
 
 namespace {
 
@@ -50,6 +52,9 @@ pi::BratConfig load_config(const pi::CliOptions& o) {
 
 int run(const pi::CliOptions& opts) {
   const pi::BratConfig config = load_config(opts);
+  // Read before any hardware is touched: a bad secret file is a usage error, not a half start.
+  pi::TcpLinkOptions tcp_options;
+  if (opts.secret_file) tcp_options.secret = pi::read_secret_file(*opts.secret_file);
 
   pi::TtyByteLink ssc32_port(config.ssc32.port, config.ssc32.baud);
   pi::Ssc32Driver ssc32(ssc32_port);
@@ -79,9 +84,11 @@ int run(const pi::CliOptions& opts) {
   if (opts.link) {
     link = std::make_unique<pi::SerialHostLink>(*opts.link, opts.link_baud, log_line);
   } else {
-    link = std::make_unique<pi::TcpHostLink>(pi::parse_listen_url(*opts.listen), log_line);
+    link = std::make_unique<pi::TcpHostLink>(pi::parse_listen_url(*opts.listen), log_line,
+                                             std::move(tcp_options));
   }
-  log_line("host link on " + link->describe());
+  log_line("host link on " + link->describe() +
+           (opts.secret_file ? ", HELLOs authenticated with " + *opts.secret_file : ""));
 
   struct sigaction sa {};
   sa.sa_handler = on_signal;
@@ -98,6 +105,8 @@ int run(const pi::CliOptions& opts) {
     (void)::poll(fds.data(), fds.size(), kPollTimeoutMs);
     for (size_t n; (n = link->read(buf, sizeof buf)) > 0;) hal.push_from_host(buf, n);
     node.poll();
+    link->set_node_in_session(node.state() != proto::NodeState::NoSession);
+    hal.set_link_challenge(link->challenge());
     hal.service(node);
     for (size_t n; (n = hal.take_for_host(buf, sizeof buf)) > 0;) link->write(buf, n);
   }
@@ -137,6 +146,9 @@ int main(int argc, char** argv) {
     return kExitUsage;
   } catch (const pi::ConfigError& e) {
     std::cerr << "brat-node: config: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const pi::SecretFileError& e) {
+    std::cerr << "brat-node: --secret-file: " << e.what() << "\n";
     return kExitUsage;
   } catch (const std::exception& e) {
     std::cerr << "brat-node: " << e.what() << "\n";
