@@ -5,8 +5,8 @@ gaitlab_add_test(test_pi LABEL unit
           test_host_link.cpp test_hmac_sha256.cpp
   LIBS gaitlab_pi)
 # The real brat-node binary (--self-test, usage errors and exit codes, a live session against a
-# pty SSC-32, a socket MPU6050 and a TCP host) and the tty backends on ptys.
+# pty SSC-32, a socket MPU6050 and TCP hosts, who owns the session) and the tty backends on ptys.
 gaitlab_add_test(test_pi_binary LABEL integration
-  SOURCES test_brat_node_binary.cpp test_brat_node_live.cpp
+  SOURCES test_brat_node_binary.cpp test_brat_node_live.cpp test_brat_node_owner.cpp
   LIBS gaitlab_pi Threads::Threads util)
 add_dependencies(test_pi_binary brat-node)

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -60,4 +61,17 @@ TEST_CASE("brat-node with a missing SSC-32 port fails naming the port", "[pi][bi
   const Result r = run_brat_node("--ssc32 /nonexistent/tty --listen tcp://127.0.0.1:0");
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("/nonexistent/tty") != std::string::npos);
+}
+
+TEST_CASE("brat-node refuses a secret file that other users can read, naming it, and exits 2",
+          "[pi][binary]") {
+  const std::string path = "/tmp/gaitlab-test-brat-secret-" + std::to_string(::getpid());
+  std::ofstream(path) << "hunter2\n";
+  ::chmod(path.c_str(), 0644);
+  const Result r = run_brat_node("--listen tcp://127.0.0.1:0 --secret-file " + path);
+  std::remove(path.c_str());
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("secret file '" + path + "' is readable or writable by every user (mode 0644)") !=
+        std::string::npos);
+  CHECK(r.output.find("chmod 600 " + path) != std::string::npos);
 }

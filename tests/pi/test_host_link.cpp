@@ -4,9 +4,11 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -14,6 +16,7 @@
 #include "common/hmac_sha256.hpp"
 #include "firmware/pi/cli_options.hpp"
 #include "firmware/pi/host_link.hpp"
+#include "firmware/pi/secret_file.hpp"
 #include "firmware/pi/tcp_host_link.hpp"
 #include "tests/integration/test_support.hpp"
 
@@ -410,4 +413,33 @@ TEST_CASE("the command line needs exactly one host link and names bad values", "
   CHECK(*o.i2c == "unix:/tmp/s");
   CHECK(*o.ssc32_port == "/dev/pts/3");
   CHECK(parse_cli({"--self-test"}).self_test);
+  CHECK_THROWS_WITH(parse_cli({"--link", "/dev/ttyGS0", "--secret-file", "/etc/brat.secret"}),
+                    Catch::Contains("--secret-file '/etc/brat.secret' applies to --listen only"));
+  CHECK(*parse_cli({"--listen", "tcp://0.0.0.0:5760", "--secret-file", "/s"}).secret_file == "/s");
+}
+
+TEST_CASE("a secret file is read without its line break and refused when others may read it", "[pi][secret]") {
+  const auto dir = gaitlab::test::fresh_dir("gaitlab-test-pi", "secret-file");
+  const std::string path = (dir / "secret").string();
+  std::ofstream(path) << "s3cret\r\n";
+  ::chmod(path.c_str(), 0600);
+  CHECK(read_secret_file(path) == "s3cret");
+  ::chmod(path.c_str(), 0640);  // the group may read it: the owner's choice
+  CHECK(read_secret_file(path) == "s3cret");
+  ::chmod(path.c_str(), 0604);
+  CHECK_THROWS_WITH(read_secret_file(path), Catch::Contains("'" + path + "'") && Catch::Contains("mode 0604"));
+  ::chmod(path.c_str(), 0602);
+  CHECK_THROWS_WITH(read_secret_file(path), Catch::Contains("writable by every user"));
+  {
+    std::ofstream(path, std::ios::trunc) << "\n";
+  }
+  ::chmod(path.c_str(), 0600);
+  CHECK_THROWS_WITH(read_secret_file(path), Catch::Contains("is empty"));
+  {
+    std::ofstream(path, std::ios::trunc) << std::string(kMaxSecretBytes + 1, 'x');
+  }
+  CHECK_THROWS_WITH(read_secret_file(path), Catch::Contains("more than 1024 bytes"));
+  CHECK_THROWS_WITH(read_secret_file((dir / "missing").string()), Catch::Contains("cannot read") &&
+                                                                      Catch::Contains("missing"));
+  CHECK_THROWS_WITH(read_secret_file(dir.string()), Catch::Contains("is not a regular file"));
 }
