@@ -76,7 +76,8 @@ enum class FaultCode : uint8_t {
 };
 
 enum class ConfigKey : uint8_t {
-  HeartbeatTimeoutMs = 1,  // 50..5000, default 250
+  HeartbeatTimeoutMs = 1,  // 50..300 ms (a bound, so motors stop <= 300 ms after the host falls
+                           // silent); every accepted HELLO restores the board's default (250)
   StepRateHz = 2,          // stepper rate limit, steps per second
   HoldCoils = 3,           // 0 = release coils when idle, 1 = hold
   TiltLimitDeg = 4,        // 0 = off, 1..90
@@ -250,6 +251,20 @@ constexpr uint8_t crc_seed(MsgType type) {
   const uint32_t h = fnv1a(kMessageSchema[t]);
   return static_cast<uint8_t>(h ^ (h >> 8) ^ (h >> 16) ^ (h >> 24));
 }
+
+// crc_seed() for every type id, evaluated by the compiler. frame_crc() looks seeds up here: calling
+// crc_seed() with a type known only at run time made the ATmega2560 hash a schema line on every
+// frame (16 300 cycles, 1 ms, for a SENSOR_SAMPLE) and kept all of kMessageSchema in SRAM. The
+// constexpr variable forces compile-time evaluation, so only these 14 bytes reach the board.
+struct CrcSeedTable {
+  uint8_t seed[kMsgTypeCount];
+};
+constexpr CrcSeedTable make_crc_seed_table() {
+  CrcSeedTable table{};
+  for (uint8_t t = 0; t < kMsgTypeCount; ++t) table.seed[t] = crc_seed(static_cast<MsgType>(t));
+  return table;
+}
+constexpr CrcSeedTable kCrcSeeds = make_crc_seed_table();
 
 constexpr bool is_known_type(uint8_t t) { return t >= 1 && t < kMsgTypeCount; }
 
