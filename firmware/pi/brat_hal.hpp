@@ -48,7 +48,7 @@ class BratHal final : public node::Hal {
   bool accel_read(int16_t raw[3]) override;
   void on_event(node::Event event, uint16_t detail) override;
   // What the node's HEARTBEATs carry for the owning connection to answer (HostLink::challenge).
-  uint32_t link_challenge() { return link_challenge_; }
+  uint32_t link_challenge() override { return link_challenge_; }
 
   // --- the host link's side ---
   void push_from_host(const uint8_t* data, size_t len);

@@ -174,6 +174,18 @@ TEST_CASE("with a secret, a missing or wrong auth gets unauthorized and no motio
   Host owner(rig.connect());
   (void)start_session(owner, 3, 0, secret);
   moves(owner, rig, 1600);
+  // The node's own HEARTBEATs carry the owner's challenge, so a HELLO again on this connection
+  // answers it like the first one did.
+  proto::Heartbeat node_hb{};
+  REQUIRE(owner.receive(node_hb, 5s));
+  CHECK(node_hb.state == proto::NodeState::Ready);
+  REQUIRE(node_hb.challenge != 0);
+  proto::Hello again = hello(4);
+  hello_auth(reinterpret_cast<const uint8_t*>(secret.data()), secret.size(), node_hb.challenge, 4, again.auth);
+  owner.send(again);
+  proto::Capabilities caps{};
+  REQUIRE(owner.receive(caps, 5s));
+  CHECK(caps.nonce_echo == 4u);
   // The node serves frames in order: had either refused command run, the controller saw it first.
   CHECK_FALSE(any_line_contains(rig, "P1666"));
   CHECK_FALSE(any_line_contains(rig, "P1677"));
