@@ -11,8 +11,9 @@ else()
 endif()
 add_library(gaitlab_app STATIC commands.cpp connect.cpp emulator_process.cpp train_config.cpp compare.cpp
   brat_backends.cpp ${_gaitlab_app_emulator_sources})
+# gaitlab_secret_file: brat-node's reader of the shared secret file, so both sides read it alike.
 target_link_libraries(gaitlab_app PUBLIC gaitlab_link gaitlab_learn gaitlab_env gaitlab_run
-  ${_gaitlab_app_emulator_libs} nlohmann_json::nlohmann_json)
+  gaitlab_secret_file ${_gaitlab_app_emulator_libs} nlohmann_json::nlohmann_json)
 target_include_directories(gaitlab_app PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_executable(hostd main.cpp)

@@ -29,6 +29,9 @@ void check_backend_flags(const ConnectOptions& c, bool emulate) {
   if (c.port && c.in_process) {
     throw ConfigError("--in-process runs the emulator inside hostd; it cannot go with --port " + *c.port);
   }
+  // Checked (and the secret file read) before anything is created, such as a run directory.
+  SessionOptions scratch;
+  apply_link_flags(c.port, c.secret_file, c.take_over, scratch);
 }
 
 nlohmann::json read_json_file(const fs::path& path, const char* what) {
@@ -350,6 +353,7 @@ int run_probe(const ProbeArgs& args) {
   options.hello_attempts = 3;
   options.hello_timeout = std::chrono::milliseconds(std::max(1, args.timeout_ms / 6));
   options.reconnect = false;
+  apply_link_flags(args.port, args.secret_file, args.take_over, options);
   std::unique_ptr<Session> session;
   try {
     session = Session::open_port(args.port, args.baud, options);

@@ -51,6 +51,8 @@ struct ProbeArgs {
   uint32_t baud = kDefaultBaud;
   int timeout_ms = 3000;
   bool json = false;
+  std::optional<std::string> secret_file;  // as ConnectOptions
+  bool take_over = false;
 };
 
 struct BenchArgs {

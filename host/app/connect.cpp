@@ -1,7 +1,9 @@
 #include "host/app/connect.hpp"
 
+#include "firmware/pi/secret_file.hpp"
 #include "host/app/emulator_support.hpp"
 #include "host/app/inprocess_transport.hpp"
+#include "host/config/config_error.hpp"
 
 namespace gaitlab::host {
 
@@ -22,12 +24,30 @@ void require_backend_built(const ConnectOptions& options) {
   require_emulator("--emulate (and --robot mega without --port: gaitlab-emu over a pty)", kGivePortOrWorkstation);
 }
 
+void apply_link_flags(const std::optional<std::string>& port, const std::optional<std::string>& secret_file,
+                      bool take_over, SessionOptions& session) {
+  if (take_over && !port) throw ConfigError("--take-over needs --port (a brat-node's tcp://HOST:PORT)");
+  session.take_over = take_over;
+  if (!secret_file) return;
+  if (!port || port->rfind("tcp://", 0) != 0) {
+    throw ConfigError("--secret-file " + *secret_file + " applies to --port tcp://HOST:PORT (brat-node) only, not to " +
+                      (port ? "--port " + *port : std::string("the emulator")));
+  }
+  try {
+    session.secret = pi::read_secret_file(*secret_file);
+  } catch (const pi::SecretFileError& e) {
+    throw ConfigError(std::string("--secret-file: ") + e.what());
+  }
+}
+
 Connection connect_robot(const ConnectOptions& options) {
   require_backend_built(options);
   Connection c;
   if (options.port) {
     c.backend = Backend::Port;
-    c.robot = Session::open_port(*options.port, options.baud, options.session);
+    SessionOptions session = options.session;
+    apply_link_flags(options.port, options.secret_file, options.take_over, session);
+    c.robot = Session::open_port(*options.port, options.baud, session);
     return c;
   }
   if (options.in_process) {

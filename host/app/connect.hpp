@@ -22,6 +22,10 @@ struct ConnectOptions {
   uint64_t seed = 1;                // the emulator's seed
   std::filesystem::path emulator_events;  // where a spawned gaitlab-emu writes its events
   SessionOptions session;
+  // brat-node over tcp:// (docs/brat.md, "Who drives the robot"): its shared secret, and whether
+  // to take the session over from another host.
+  std::optional<std::string> secret_file;
+  bool take_over = false;
 };
 
 struct Connection {
@@ -44,5 +48,10 @@ Connection connect_robot(const ConnectOptions& options);
 Connection connect_for_run(const ConnectOptions& options);
 
 const char* backend_name(Backend b);
+
+// --secret-file and --take-over into `session`: both need a --port, the secret a tcp:// one (only
+// brat-node's TCP link asks for it). Throws ConfigError naming the flag or the secret file.
+void apply_link_flags(const std::optional<std::string>& port, const std::optional<std::string>& secret_file,
+                      bool take_over, SessionOptions& session);
 
 }  // namespace gaitlab::host

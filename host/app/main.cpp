@@ -16,6 +16,18 @@
 #include "host/config/config_error.hpp"
 #include "host/link/robot.hpp"
 
+namespace {
+
+// train, eval and probe reach a brat-node over TCP alike.
+void add_link_flags(CLI::App& cmd, std::optional<std::string>& secret_file, bool& take_over) {
+  cmd.add_option("--secret-file", secret_file,
+                 "brat-node over tcp://: the shared secret its HELLOs must answer (a file only you can read)");
+  cmd.add_flag("--take-over", take_over,
+               "brat-node over tcp://: end another host's session and take the robot (it is told)");
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace gaitlab::host;
   CLI::App app{"hostd: trains walking learners on the gaitlab robots (real boards or their emulators)"};
@@ -38,6 +50,7 @@ int main(int argc, char** argv) {
   train_cmd->add_flag("--in-process", train.connect.in_process,
                       "With --emulate: run the emulator inside hostd instead of over a pty");
   train_cmd->add_option("--baud", train.connect.baud, "Serial baud rate")->capture_default_str();
+  add_link_flags(*train_cmd, train.connect.secret_file, train.connect.take_over);
   train_cmd->add_option("--steps", train.budget.steps,
                         "Step budget; without any budget flag: dqn 3000 steps, neat/ars 20 generations, ddpg 50000 steps");
   train_cmd->add_option("--episodes", train.budget.episodes, "Episode budget (0: none)");
@@ -66,6 +79,7 @@ int main(int argc, char** argv) {
   eval_cmd->add_flag("--emulate", eval.emulate, "Evaluate on the emulator (the default without --port)");
   eval_cmd->add_flag("--in-process", eval.connect.in_process, "Emulator inside hostd instead of over a pty");
   eval_cmd->add_option("--baud", eval.connect.baud, "Serial baud rate")->capture_default_str();
+  add_link_flags(*eval_cmd, eval.connect.secret_file, eval.connect.take_over);
   eval_cmd->add_option("--episodes", eval.episodes, "Episodes to run")->capture_default_str();
   eval_cmd->add_option("--seed", eval.seed, "Seed of the emulator")->capture_default_str();
   eval_cmd->add_option("--config", eval.config_file, "Task config (default: the run's config.json)");
@@ -83,6 +97,7 @@ int main(int argc, char** argv) {
   probe_cmd->add_option("--baud", probe.baud, "Serial baud rate")->capture_default_str();
   probe_cmd->add_option("--timeout-ms", probe.timeout_ms, "Give up after this long")->capture_default_str();
   probe_cmd->add_flag("--json", probe.json, "Print one JSON object instead of text");
+  add_link_flags(*probe_cmd, probe.secret_file, probe.take_over);
 
   BenchArgs bench;
   CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmarks; each prints one JSON object");

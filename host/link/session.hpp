@@ -25,6 +25,8 @@ struct SessionOptions {
   std::chrono::milliseconds heartbeat_period{100};       // host -> board
   int hello_attempts = 3;
   bool reconnect = true;  // re-handshake (and re-open the port) once when the link dies
+  std::string secret;      // shared secret answering the board's HEARTBEAT challenge; empty: none
+  bool take_over = false;  // HELLO kHelloTakeOver: replace another host's session (brat-node)
 };
 
 using TransportFactory = std::function<std::unique_ptr<Transport>()>;
