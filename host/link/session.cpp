@@ -1,19 +1,22 @@
-#include "host/link/session.hpp"
-
+// The session's link half: the reader thread (frames in, heartbeats out, liveness), the handshake
+// and recovery. Requests (commands, e-stop, config) are in session_requests.cpp.
+#include <algorithm>
 #include <cstdio>
 #include <random>
 #include <utility>
+
+#include "common/hmac_sha256.hpp"
+#include "host/link/session.hpp"
 
 namespace gaitlab::host {
 namespace {
 
 using std::chrono::milliseconds;
 
-// The reader's poll slice: bounds how late a heartbeat goes out and how fast the reader stops.
+// The reader's longest poll slice: bounds how fast the reader stops and how stale liveness is.
 constexpr milliseconds kReadSlice{10};
 // The board is declared dead after this many of its own heartbeat timeouts without a heartbeat.
 constexpr int kSilentTimeouts = 3;
-constexpr uint8_t kEstopReasonHost = 0;
 
 std::string hex32(uint32_t v) {
   char buf[16];
@@ -30,22 +33,25 @@ std::string mismatch_text(uint8_t board_version, uint32_t board_schema) {
          ", hostd speaks " + version_text(proto::kProtocolVersion, proto::kSchemaHash);
 }
 
+std::string ipv4_text(uint32_t addr, uint16_t port) {
+  return std::to_string(addr >> 24) + "." + std::to_string((addr >> 16) & 0xFF) + "." +
+         std::to_string((addr >> 8) & 0xFF) + "." + std::to_string(addr & 0xFF) + ":" +
+         std::to_string(port);
+}
+
 long long ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now() - t0).count();
 }
 
-RobotSample to_robot_sample(const proto::SensorSample& s, uint16_t fallback_lsb_per_g) {
-  RobotSample out;
-  out.counter = s.sample_counter;
-  out.device_time_s = s.device_time_us * 1e-6;
-  const uint16_t lsb = s.accel_lsb_per_g != 0 ? s.accel_lsb_per_g : fallback_lsb_per_g;
-  for (size_t i = 0; i < 3; ++i) out.accel_g[i] = lsb != 0 ? double(s.accel_raw[i]) / lsb : 0.0;
-  out.positions.assign(s.positions, s.positions + s.joint_count);
-  out.flags = s.flags;
-  return out;
+double ms_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
 }  // namespace
+
+bool Session::Pending::has_seq(uint8_t seq) const {
+  return std::find(seqs.begin(), seqs.end(), seq) != seqs.end();
+}
 
 Session::Session(std::unique_ptr<Transport> transport, TransportFactory factory,
                  const SessionOptions& options)
@@ -102,33 +108,38 @@ void Session::reader_loop() {
   uint8_t buf[256];
   Clock::time_point next_heartbeat = Clock::now();
   for (;;) {
-    bool send_hb = false;
+    bool beating = false;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (reader_stop_) return;
+      beating = handshaking_ || (session_up_ && !dead_);
     }
     try {
-      const size_t n = transport_->read_some(buf, sizeof buf, kReadSlice);
+      // Wake for the next heartbeat on time: a late one eats into the board's watchdog margin.
+      milliseconds slice = kReadSlice;
+      if (beating) {
+        const auto until = std::chrono::duration_cast<milliseconds>(next_heartbeat - Clock::now());
+        slice = std::clamp(until, milliseconds(0), kReadSlice);
+      }
+      const size_t n = transport_->read_some(buf, sizeof buf, slice);
       for (size_t i = 0; i < n; ++i)
         if (rx_.push(buf[i])) handle_frame(rx_.frame());
       const Clock::time_point now = Clock::now();
       {
         std::lock_guard<std::mutex> lock(mutex_);
         rx_totals_ = rx_.counters();
+        beating = handshaking_ || (session_up_ && !dead_);
         if (session_up_ && !dead_) {
-          send_hb = now >= next_heartbeat;
           const milliseconds silent_limit{kSilentTimeouts * int(caps_.heartbeat_timeout_ms)};
-          if (caps_.heartbeat_timeout_ms != 0 && now - last_board_heartbeat_ > silent_limit) {
-            dead_ = true;
-            dead_reason_ = "no HEARTBEAT from the board for " + std::to_string(silent_limit.count()) +
-                           " ms";
-            cv_.notify_all();
-          }
+          if (caps_.heartbeat_timeout_ms != 0 && now - last_board_heartbeat_ > silent_limit)
+            mark_dead("no HEARTBEAT from the board for " + std::to_string(silent_limit.count()) + " ms");
         }
       }
-      if (send_hb) {
+      if (beating && now >= next_heartbeat) {
         send_heartbeat();
-        next_heartbeat = now + options_.heartbeat_period;
+        // Keep the schedule (no drift from late wake-ups) unless it fell a whole period behind.
+        next_heartbeat += options_.heartbeat_period;
+        if (next_heartbeat < now) next_heartbeat = now + options_.heartbeat_period;
       }
     } catch (const LinkError& e) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -142,13 +153,12 @@ void Session::reader_loop() {
 }
 
 void Session::send_heartbeat() {
-  proto::Heartbeat hb{};
+  proto::Heartbeat hb{};  // the board reads no field of ours; the challenge is the board's to send
   {
     std::lock_guard<std::mutex> lock(mutex_);
     hb.state = proto::NodeState::Ready;
     hb.last_fault = proto::FaultCode::None;
     hb.bad_frames = rx_totals_.bad_frames();
-    hb.rx_overruns = 0;
     hb.uptime_ms = static_cast<uint32_t>(ms_since(session_start_));
   }
   send_frame(hb);
@@ -156,37 +166,69 @@ void Session::send_heartbeat() {
   ++heartbeats_tx_;
 }
 
+void Session::mark_dead(const std::string& why) {
+  if (!session_up_ || dead_) return;
+  dead_ = true;
+  dead_reason_ = why;
+  cv_.notify_all();
+}
+
+std::string Session::no_session_reason(const std::string& what) const {
+  const std::string uptime =
+      last_heartbeat_ ? std::to_string(last_heartbeat_->uptime_ms) + " ms" : "unknown";
+  if (restart_seen_) return "the board restarted (" + restart_note_ + "): " + what;
+  const bool watchdog = link_timeout_seen_ ||
+                        (last_heartbeat_ && last_heartbeat_->last_fault == proto::FaultCode::LinkTimeout);
+  if (watchdog)
+    return "the board's watchdog ended the session (" + what + "; fault link_timeout, uptime " +
+           uptime + " and rising: not a restart)";
+  return "the board ended the session (" + what + "; uptime " + uptime +
+         " and rising: not a restart)";
+}
+
+void Session::handle_heartbeat(const proto::Heartbeat& hb, Clock::time_point now) {
+  const bool went_back = last_heartbeat_ && hb.uptime_ms < last_heartbeat_->uptime_ms;
+  if (went_back) {
+    ++board_restarts_;
+    restart_seen_ = true;
+    restart_note_ = "its uptime fell from " + std::to_string(last_heartbeat_->uptime_ms) + " to " +
+                    std::to_string(hb.uptime_ms) + " ms";
+  }
+  last_heartbeat_ = hb;
+  ++heartbeats_rx_;
+  last_board_heartbeat_ = now;
+  board_bad_frames_ = hb.bad_frames;
+  // Heartbeats sent before the board took our HELLO arrive before its CAPABILITIES, so a
+  // NoSession one during a session means the board ended it: restarted or its watchdog fired.
+  if (went_back) mark_dead("the board restarted (" + restart_note_ + ")");
+  if (hb.state == proto::NodeState::NoSession) mark_dead(no_session_reason("its heartbeat says no_session"));
+}
+
 void Session::handle_frame(const proto::Frame& frame) {
   const Clock::time_point now = Clock::now();
   std::lock_guard<std::mutex> lock(mutex_);
   // Before any answer becomes visible, so a caller that got one also sees what preceded it.
   rx_totals_ = rx_.counters();
+  const bool waiting = pending_.active && !pending_.answered;
   switch (frame.header.type) {
     case proto::MsgType::Heartbeat: {
       proto::Heartbeat hb{};
       if (!proto::decode_frame(frame, hb)) return;
-      last_heartbeat_ = hb;
-      ++heartbeats_rx_;
-      last_board_heartbeat_ = now;
-      board_bad_frames_ = hb.bad_frames;
-      // Heartbeats sent before the board took our HELLO arrive before its CAPABILITIES, so a
-      // NoSession one during a session means the board restarted (a reset, a brown-out).
-      if (hb.state == proto::NodeState::NoSession && session_up_ && !dead_) {
-        dead_ = true;
-        dead_reason_ = "the board restarted (its heartbeat says no_session)";
-      }
+      handle_heartbeat(hb, now);
       break;
     }
     case proto::MsgType::Capabilities: {
       proto::Capabilities caps{};
       if (!proto::decode_frame(frame, caps)) return;
-      // A CAPABILITIES that does not echo our nonce answers someone else's (or an old) HELLO.
-      if (!pending_.active || pending_.type != proto::MsgType::Hello ||
-          caps.nonce_echo != pending_.nonce) {
+      // A CAPABILITIES echoing no nonce of this handshake answers someone else's (or an old) HELLO.
+      const auto hello = std::find_if(pending_.hellos.begin(), pending_.hellos.end(),
+                                      [&](const HelloSent& h) { return h.nonce == caps.nonce_echo; });
+      if (!waiting || pending_.type != proto::MsgType::Hello || hello == pending_.hellos.end()) {
         ++stale_capabilities_;
         return;
       }
       pending_.caps = caps;
+      pending_.hello_sent = hello->sent;
       pending_.answered = true;
       break;
     }
@@ -194,8 +236,7 @@ void Session::handle_frame(const proto::Frame& frame) {
       proto::SensorSample s{};
       if (!proto::decode_frame(frame, s)) return;
       last_sample_ = s;
-      if (pending_.active && pending_.type == proto::MsgType::JointCommand &&
-          s.command_seq == pending_.seq) {
+      if (waiting && pending_.type == proto::MsgType::JointCommand && pending_.has_seq(s.command_seq)) {
         pending_.sample = s;
         pending_.answered = true;
       }
@@ -204,9 +245,10 @@ void Session::handle_frame(const proto::Frame& frame) {
     case proto::MsgType::ConfigValue: {
       proto::ConfigValue v{};
       if (!proto::decode_frame(frame, v)) return;
-      if (pending_.active &&
-          (pending_.type == proto::MsgType::ConfigGet || pending_.type == proto::MsgType::ConfigSet) &&
-          v.key == pending_.config_key) {
+      const bool config = pending_.type == proto::MsgType::ConfigGet || pending_.type == proto::MsgType::ConfigSet;
+      // An Ok CONFIG_SET answer holding another value answers an earlier request of the key.
+      const bool stale = pending_.set_value && v.status == proto::Status::Ok && v.value != *pending_.set_value;
+      if (waiting && config && v.key == pending_.config_key && !stale) {
         pending_.config = v;
         pending_.answered = true;
       }
@@ -215,7 +257,7 @@ void Session::handle_frame(const proto::Frame& frame) {
     case proto::MsgType::Ack: {
       proto::Ack ack{};
       if (!proto::decode_frame(frame, ack)) return;
-      if (pending_.active && ack.ref_seq == pending_.seq && ack.ref_type == pending_.type) {
+      if (waiting && ack.ref_type == pending_.type && pending_.has_seq(ack.ref_seq)) {
         pending_.ack = ack;
         pending_.answered = true;
       }
@@ -224,10 +266,14 @@ void Session::handle_frame(const proto::Frame& frame) {
     case proto::MsgType::Nack: {
       proto::Nack nack{};
       if (!proto::decode_frame(frame, nack)) return;
-      if (pending_.active && nack.ref_seq == pending_.seq && nack.ref_type == pending_.type) {
-        pending_.nack = nack;
-        pending_.answered = true;
-      }
+      if (!waiting || nack.ref_type != pending_.type || !pending_.has_seq(nack.ref_seq)) return;
+      // Busy for a command we re-sent: the board is still executing that very command (the copy
+      // came during its move); its sample follows.
+      if (nack.status == proto::Status::Busy && pending_.type == proto::MsgType::JointCommand &&
+          pending_.copies > 1)
+        return;
+      pending_.nack = nack;
+      pending_.answered = true;
       break;
     }
     case proto::MsgType::Fault: {
@@ -235,9 +281,11 @@ void Session::handle_frame(const proto::Frame& frame) {
       if (!proto::decode_frame(frame, fault)) return;
       ++faults_;
       last_fault_ = fault.code;
-      if (fault.code == proto::FaultCode::LinkTimeout && session_up_ && !dead_) {
-        dead_ = true;
-        dead_reason_ = "the board reported link_timeout";
+      if (fault.code == proto::FaultCode::LinkTimeout) {
+        ++board_link_timeouts_;
+        link_timeout_seen_ = true;
+        mark_dead("the board's watchdog fired: no frame from hostd reached it for " +
+                  std::to_string(fault.detail) + " ms (FAULT link_timeout)");
       }
       break;
     }
@@ -249,90 +297,140 @@ void Session::handle_frame(const proto::Frame& frame) {
 
 // --- sending -------------------------------------------------------------------------------------
 
-template <typename T>
-void Session::send_frame(const T& msg) {
+uint8_t Session::send_with(const Encoder& encode, std::optional<uint8_t> seq, uint8_t flags,
+                           const std::function<void(uint8_t)>& on_seq) {
   std::lock_guard<std::mutex> wlock(write_mutex_);
   if (!transport_) throw LinkError(name_ + ": port is closed");
   uint8_t buf[proto::kMaxWireFrame];
-  const size_t n = tx_.write(msg, buf, sizeof buf);
+  const uint8_t s = seq ? *seq : tx_seq_;
+  const size_t n = encode(s, flags, buf, sizeof buf);
   if (n == 0) throw LinkError(name_ + ": message does not fit a frame");
-  transport_->write(buf, n);
-}
-
-template <typename T>
-uint8_t Session::send_expecting(const T& msg, proto::MsgType type, uint32_t nonce,
-                                proto::ConfigKey config_key) {
-  std::lock_guard<std::mutex> wlock(write_mutex_);
-  if (!transport_) throw LinkError(name_ + ": port is closed");
-  uint8_t buf[proto::kMaxWireFrame];
-  const uint8_t seq = tx_.next_seq();
-  const size_t n = tx_.write(msg, buf, sizeof buf);
-  if (n == 0) throw LinkError(name_ + ": message does not fit a frame");
-  {
+  if (!seq) ++tx_seq_;
+  if (on_seq) {
     std::lock_guard<std::mutex> lock(mutex_);
-    pending_ = Pending{};
-    pending_.active = true;
-    pending_.type = type;
-    pending_.seq = seq;
-    pending_.nonce = nonce;
-    pending_.config_key = config_key;
+    on_seq(s);
   }
   transport_->write(buf, n);
-  return seq;
+  return s;
 }
 
-bool Session::wait_answer(std::unique_lock<std::mutex>& lock, Clock::time_point deadline) {
-  cv_.wait_until(lock, deadline, [this] { return pending_.answered || port_gone_; });
+bool Session::wait_answer(std::unique_lock<std::mutex>& lock, Clock::time_point deadline,
+                          bool or_dead) {
+  cv_.wait_until(lock, deadline,
+                 [&] { return pending_.answered || port_gone_ || (or_dead && dead_); });
   return pending_.answered;
 }
 
 // --- handshake and recovery ----------------------------------------------------------------------
 
+proto::Hello Session::make_hello() {
+  static thread_local std::random_device entropy;
+  proto::Hello hello{proto::kProtocolVersion, proto::kSchemaHash, entropy(), 0, {}};
+  if (options_.take_over) hello.flags |= proto::kHelloTakeOver;
+  return hello;
+}
+
+std::string Session::hello_refusal(const proto::Nack& nack) const {
+  switch (nack.status) {
+    case proto::Status::VersionMismatch:
+    case proto::Status::SchemaMismatch:
+      return name_ + ": " + mismatch_text(nack.board_version, nack.board_schema);
+    case proto::Status::InUse:
+      return name_ + ": the robot is in use by " + ipv4_text(nack.owner_addr, nack.owner_port) +
+             " (hostd --take-over takes it)";
+    case proto::Status::Unauthorized:
+      return name_ + ": the robot refused our HELLO: wrong or missing shared secret (--secret-file)";
+    default:
+      return name_ + ": board refused HELLO: " + proto::status_name(nack.status);
+  }
+}
+
 void Session::handshake() {
   const Clock::time_point t0 = Clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   session_up_ = false;
+  dead_ = false;
   stale_capabilities_ = 0;
   // Opening a Mega's USB port resets it; its first HEARTBEAT says the bootloader is done. A board
   // that never sends one still gets its HELLOs below.
   const uint64_t heartbeats_before = heartbeats_rx_;
   cv_.wait_until(lock, t0 + options_.first_heartbeat_wait,
                  [&] { return heartbeats_rx_ > heartbeats_before || port_gone_; });
-  std::random_device entropy;
-  for (int attempt = 0; attempt < options_.hello_attempts; ++attempt) {
-    if (port_gone_) throw LinkError(named(dead_reason_));
-    const proto::Hello hello{proto::kProtocolVersion, proto::kSchemaHash, entropy(), 0, {}};
-    lock.unlock();
-    send_expecting(hello, proto::MsgType::Hello, hello.nonce);
-    lock.lock();
-    const bool answered = wait_answer(lock, Clock::now() + options_.hello_timeout);
+  pending_ = Pending{};
+  pending_.active = true;
+  pending_.type = proto::MsgType::Hello;
+  // The board's watchdog runs from the moment it takes a HELLO, a round trip before we know: the
+  // heartbeats start with the first HELLO (a board outside a session ignores them).
+  handshaking_ = true;
+  const auto fail = [&](const std::string& msg) {
+    handshaking_ = false;
     pending_.active = false;
-    if (!answered) continue;
-    if (pending_.nack) {
-      const proto::Nack& nack = *pending_.nack;
-      if (nack.status == proto::Status::VersionMismatch ||
-          nack.status == proto::Status::SchemaMismatch)
-        throw LinkError(name_ + ": " + mismatch_text(nack.board_version, nack.board_schema));
-      throw LinkError(name_ + ": board refused HELLO: " + proto::status_name(nack.status));
+    throw LinkError(msg);
+  };
+  const bool had_caps = caps_.protocol_version != 0;
+  const uint8_t previous_reset_cause = caps_.reset_cause;
+  for (int attempt = 0; attempt < options_.hello_attempts; ++attempt) {
+    if (port_gone_) fail(named(dead_reason_));
+    proto::Hello hello = make_hello();
+    const uint32_t challenge = last_heartbeat_ ? last_heartbeat_->challenge : 0;
+    if (!options_.secret.empty())
+      hello_auth(reinterpret_cast<const uint8_t*>(options_.secret.data()), options_.secret.size(),
+                 challenge, hello.nonce, hello.auth);
+    const milliseconds wait = rtt_.timeout(options_.hello_timeout);
+    lock.unlock();
+    (void)send_with(encoder_of(hello), std::nullopt, 0, [&](uint8_t seq) {
+      pending_.seqs.push_back(seq);
+      pending_.hellos.push_back({seq, hello.nonce, challenge, Clock::now()});
+    });
+    lock.lock();
+    if (!wait_answer(lock, Clock::now() + wait, false)) {
+      ++timeouts_;
+      continue;
     }
-    const proto::Capabilities& caps = *pending_.caps;
+    if (pending_.nack) {
+      const proto::Nack nack = *pending_.nack;
+      const auto refused = std::find_if(pending_.hellos.begin(), pending_.hellos.end(),
+                                        [&](const HelloSent& h) { return h.seq == nack.ref_seq; });
+      const uint32_t now_challenge = last_heartbeat_ ? last_heartbeat_->challenge : 0;
+      // The board moved to a new challenge after that HELLO went out (it answered an earlier one
+      // whose CAPABILITIES was lost): try again with the new one.
+      if (nack.status == proto::Status::Unauthorized && refused != pending_.hellos.end() &&
+          refused->challenge != now_challenge) {
+        pending_.nack.reset();
+        pending_.answered = false;
+        continue;
+      }
+      fail(hello_refusal(nack));
+    }
+    if (!pending_.caps) fail(name_ + ": board answered HELLO with " + answer_text(pending_) + ", not CAPABILITIES");
+    const proto::Capabilities caps = *pending_.caps;
     if (caps.protocol_version != proto::kProtocolVersion || caps.schema_hash != proto::kSchemaHash)
-      throw LinkError(name_ + ": " + mismatch_text(caps.protocol_version, caps.schema_hash));
+      fail(name_ + ": " + mismatch_text(caps.protocol_version, caps.schema_hash));
+    rtt_.add(ms_between(pending_.hello_sent, Clock::now()));
+    // A reset cause that changed says the board restarted even when no heartbeat showed it.
+    if (had_caps && previous_reset_cause != caps.reset_cause && !restart_seen_) {
+      ++board_restarts_;
+      last_reconnect_reason_ += "; the board restarted (reset cause " + std::to_string(caps.reset_cause) +
+                                ", was " + std::to_string(previous_reset_cause) + ")";
+    }
     caps_ = caps;
+    pending_.active = false;
+    handshaking_ = false;
     session_up_ = true;
     dead_ = false;
     dead_reason_.clear();
+    restart_seen_ = link_timeout_seen_ = false;
     session_start_ = last_board_heartbeat_ = Clock::now();
     return;
   }
-  if (port_gone_) throw LinkError(named(dead_reason_));
+  if (port_gone_) fail(named(dead_reason_));
   std::string msg = "no answer from " + name_ + " within " + std::to_string(ms_since(t0)) + " ms";
   msg += " (" + std::to_string(heartbeats_rx_ - heartbeats_before) + " heartbeats, " +
          std::to_string(options_.hello_attempts) + " HELLOs";
   if (stale_capabilities_ != 0)
     msg += ", " + std::to_string(stale_capabilities_) + " CAPABILITIES with a wrong nonce ignored";
   msg += ")";
-  throw LinkError(msg);
+  fail(msg);
 }
 
 void Session::reconnect(const std::string& why) {
@@ -341,6 +439,7 @@ void Session::reconnect(const std::string& why) {
     std::lock_guard<std::mutex> lock(mutex_);
     gone = port_gone_;
     session_up_ = false;
+    last_reconnect_reason_ = why;
   }
   if (gone) {
     if (!factory_) throw LinkError(named(why) + " (no factory to re-open the port)");
@@ -371,7 +470,11 @@ void Session::reconnect(const std::string& why) {
     }
     start_reader();
   }
-  handshake();
+  try {
+    handshake();
+  } catch (const LinkError& e) {
+    throw LinkError(std::string(e.what()) + " (re-handshaking after: " + why + ")");
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   ++reconnects_;
 }
@@ -387,124 +490,9 @@ void Session::ensure_alive() {
   reconnect(why);
 }
 
-// --- Robot ---------------------------------------------------------------------------------------
+// --- state ---------------------------------------------------------------------------------------
 
 const proto::Capabilities& Session::capabilities() const { return caps_; }
-
-RobotSample Session::command(const proto::JointCommand& cmd) {
-  if (cmd.count > proto::kMaxJoints)
-    throw LinkError(name_ + ": JOINT_COMMAND with " + std::to_string(cmd.count) +
-                    " joints (at most " + std::to_string(proto::kMaxJoints) + ")");
-  std::lock_guard<std::mutex> call(call_mutex_);
-  ensure_alive();
-  const milliseconds wait = options_.command_timeout + milliseconds(cmd.duration_ms);
-  for (int attempt = 0;; ++attempt) {
-    const Clock::time_point t0 = Clock::now();
-    uint8_t seq = 0;
-    std::string why;
-    try {
-      seq = send_expecting(cmd, proto::MsgType::JointCommand);
-    } catch (const LinkError& e) {
-      // The write failed: the port is gone, and only re-opening it can help.
-      std::lock_guard<std::mutex> lock(mutex_);
-      port_gone_ = dead_ = true;
-      dead_reason_ = why = e.what();
-    }
-    if (why.empty()) {
-      std::unique_lock<std::mutex> lock(mutex_);
-      const bool answered = wait_answer(lock, t0 + wait);
-      pending_.active = false;
-      if (answered && pending_.sample) {
-        last_rtt_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-        return to_robot_sample(*pending_.sample, caps_.accel_lsb_per_g);
-      }
-      if (answered && pending_.nack->status == proto::Status::NoSession) {
-        why = "the board has no session for JOINT_COMMAND seq " + std::to_string(seq) +
-              " (it restarted?)";
-        dead_ = true;
-        dead_reason_ = why;
-      } else if (answered) {  // any other NACK is an answer, not a dead link: no retry
-        throw LinkError(name_ + ": board rejected JOINT_COMMAND seq " + std::to_string(seq) + ": " +
-                        proto::status_name(pending_.nack->status));
-      } else {
-        why = port_gone_ ? dead_reason_
-                       : "no SENSOR_SAMPLE for JOINT_COMMAND seq " + std::to_string(seq) +
-                             " within " + std::to_string(wait.count()) + " ms";
-      }
-    }
-    if (!options_.reconnect || attempt > 0) throw LinkError(named(why));
-    reconnect(why);
-  }
-}
-
-void Session::stop() noexcept {
-  try {
-    send_frame(proto::Estop{kEstopReasonHost});
-  } catch (...) {
-    // Best effort by contract: stop() runs on every exit path, including a vanished port.
-  }
-}
-
-void Session::resume() {
-  std::lock_guard<std::mutex> call(call_mutex_);
-  ensure_alive();
-  const Clock::time_point t0 = Clock::now();
-  const uint8_t seq = send_expecting(proto::ClearEstop{}, proto::MsgType::ClearEstop);
-  std::unique_lock<std::mutex> lock(mutex_);
-  const bool answered = wait_answer(lock, t0 + options_.command_timeout);
-  pending_.active = false;
-  if (answered && pending_.ack && pending_.ack->status == proto::Status::Ok) return;
-  if (answered) {
-    const proto::Status status = pending_.ack ? pending_.ack->status : pending_.nack->status;
-    throw LinkError(name_ + ": board refused CLEAR_ESTOP: " + proto::status_name(status));
-  }
-  if (port_gone_) throw LinkError(named(dead_reason_));
-  throw LinkError(name_ + ": no ACK for CLEAR_ESTOP seq " + std::to_string(seq) + " within " +
-                  std::to_string(options_.command_timeout.count()) + " ms");
-}
-
-template <typename T>
-proto::ConfigValue Session::config_request(const T& msg, proto::MsgType type, proto::ConfigKey key) {
-  std::lock_guard<std::mutex> call(call_mutex_);
-  ensure_alive();
-  const Clock::time_point t0 = Clock::now();
-  // CONFIG_VALUE carries no ref_seq: it is matched by key.
-  const uint8_t seq = send_expecting(msg, type, 0, key);
-  std::unique_lock<std::mutex> lock(mutex_);
-  const bool answered = wait_answer(lock, t0 + options_.command_timeout);
-  pending_.active = false;
-  const std::string what = std::string(proto::msg_type_name(type)) + " key " +
-                           std::to_string(static_cast<int>(key));
-  if (answered && pending_.config) return *pending_.config;
-  if (answered)
-    throw LinkError(name_ + ": board refused " + what + ": " +
-                    proto::status_name(pending_.nack->status));
-  if (port_gone_) throw LinkError(named(dead_reason_));
-  throw LinkError(name_ + ": no CONFIG_VALUE for " + what + " (seq " + std::to_string(seq) +
-                  ") within " + std::to_string(options_.command_timeout.count()) + " ms");
-}
-
-int32_t Session::config_get(proto::ConfigKey key) {
-  const proto::ConfigValue v = config_request(proto::ConfigGet{key}, proto::MsgType::ConfigGet, key);
-  if (v.status != proto::Status::Ok)
-    throw LinkError(name_ + ": board refused CONFIG_GET key " + std::to_string(int(key)) + ": " +
-                    proto::status_name(v.status));
-  return v.value;
-}
-
-int32_t Session::config_set(proto::ConfigKey key, int32_t value) {
-  const proto::ConfigValue v =
-      config_request(proto::ConfigSet{key, value}, proto::MsgType::ConfigSet, key);
-  if (v.status != proto::Status::Ok)
-    throw LinkError(name_ + ": board refused CONFIG_SET key " + std::to_string(int(key)) + " = " +
-                    std::to_string(value) + ": " + proto::status_name(v.status) + " (keeps " +
-                    std::to_string(v.value) + ")");
-  if (key == proto::ConfigKey::HeartbeatTimeoutMs && v.value > 0 && v.value <= 0xFFFF) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    caps_.heartbeat_timeout_ms = static_cast<uint16_t>(v.value);
-  }
-  return v.value;
-}
 
 std::string Session::describe() const { return name_; }
 
@@ -520,12 +508,18 @@ Session::Stats Session::stats() const {
   s.frames_ok = rx_totals_.frames_ok;
   s.bad_frames = rx_totals_.bad_frames();
   s.reconnects = reconnects_;
+  s.retransmits = retransmits_;
+  s.timeouts = timeouts_;
+  s.board_restarts = board_restarts_;
+  s.board_link_timeouts = board_link_timeouts_;
   s.board_bad_frames = board_bad_frames_;
   s.faults = faults_;
   s.heartbeats_rx = heartbeats_rx_;
   s.heartbeats_tx = heartbeats_tx_;
   s.last_rtt_ms = last_rtt_ms_;
+  s.rtt_ms = rtt_.known() ? rtt_.srtt_ms() : 0.0;
   s.last_fault = last_fault_;
+  s.last_reconnect_reason = last_reconnect_reason_;
   return s;
 }
 
