@@ -4,7 +4,17 @@ gaitlab_add_test(test_link LABEL integration
   SOURCES test_link.cpp fake_board.cpp baud_readback.cpp
   LIBS gaitlab_link gaitlab_common util)
 
+# Losses and latency on picked frames (faulty_transport.hpp): retransmission, re-handshakes, auth.
+gaitlab_add_test(test_session_recovery LABEL integration
+  SOURCES test_session_recovery.cpp fake_board.cpp faulty_transport.cpp
+  LIBS gaitlab_link gaitlab_common util)
+
 # The same session against the real node core (firmware/core) behind a pty.
 gaitlab_add_test(test_link_node LABEL integration
-  SOURCES test_link_node.cpp
+  SOURCES test_link_node.cpp faulty_transport.cpp
   LIBS gaitlab_link gaitlab_node gaitlab_common util)
+
+# The round-trip estimator and the back-off schedule: pure arithmetic.
+gaitlab_add_test(test_rtt_estimator LABEL unit
+  SOURCES test_rtt_estimator.cpp
+  LIBS gaitlab_link)

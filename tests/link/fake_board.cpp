@@ -4,6 +4,10 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
+
+#include "common/hmac_sha256.hpp"
+
 namespace gaitlab::test {
 
 namespace proto = gaitlab::proto;
@@ -41,11 +45,26 @@ void FakeBoard::send(const T& msg) {
 
 void FakeBoard::send_fault(proto::FaultCode code) { send(proto::Fault{code, 0}); }
 
+void FakeBoard::end_session(bool restart) {
+  end_request_ = restart ? 2 : 1;
+  // Returns once the board's thread has applied it, so what the test sends next finds it ended.
+  while (end_request_ != 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+}
+
+std::vector<FakeBoard::CommandSeen> FakeBoard::commands_seen() const {
+  std::lock_guard<std::mutex> lock(seen_mutex_);
+  return seen_;
+}
+
 void FakeBoard::run() {
   Clock::time_point next_heartbeat = Clock::now();
-  const Clock::time_point start = Clock::now();
+  start_ = Clock::now();
   uint8_t buf[256];
   while (!stop_) {
+    if (const int end = end_request_.exchange(0)) {
+      session_ = false;
+      if (end == 2) start_ = Clock::now();
+    }
     pollfd p{fd_, POLLIN, 0};
     if (::poll(&p, 1, 5) > 0 && (p.revents & POLLIN)) {
       const ssize_t n = ::read(fd_, buf, sizeof buf);
@@ -63,7 +82,8 @@ void FakeBoard::run() {
       hb.state = session_ ? proto::NodeState::Ready : proto::NodeState::NoSession;
       hb.bad_frames = rx_.counters().bad_frames();
       hb.uptime_ms = static_cast<uint32_t>(
-          std::chrono::duration_cast<std::chrono::milliseconds>(now - start).count());
+          std::chrono::duration_cast<std::chrono::milliseconds>(now - start_).count());
+      hb.challenge = script_.secret.empty() ? 0 : challenge_;
       send(hb);
       next_heartbeat = now + script_.heartbeat_period;
     }
@@ -83,6 +103,28 @@ void FakeBoard::handle(const proto::Frame& frame) {
                          script_.nack_version, hello.protocol_version, script_.nack_schema,
                          hello.schema_hash, 0, 0});
         return;
+      }
+      if (script_.hello == HelloReply::Ack) {
+        send(proto::Ack{frame.header.seq, proto::MsgType::Hello, proto::Status::Ok});
+        return;
+      }
+      if (script_.owner_addr != 0 && !(hello.flags & proto::kHelloTakeOver)) {
+        ++refused_hellos;
+        send(proto::Nack{frame.header.seq, proto::MsgType::Hello, proto::Status::InUse, 0, 0, 0, 0,
+                         script_.owner_addr, script_.owner_port});
+        return;
+      }
+      if (!script_.secret.empty()) {
+        uint8_t expected[proto::kHelloAuthSize];
+        hello_auth(reinterpret_cast<const uint8_t*>(script_.secret.data()), script_.secret.size(),
+                   challenge_, hello.nonce, expected);
+        if (!std::equal(expected, expected + sizeof expected, hello.auth)) {
+          ++refused_hellos;
+          send(proto::Nack{frame.header.seq, proto::MsgType::Hello, proto::Status::Unauthorized, 0, 0,
+                           0, 0, 0, 0});
+          return;
+        }
+        ++challenge_;  // each answer spends the challenge: a recorded HELLO cannot be replayed
       }
       proto::Capabilities caps{};
       caps.protocol_version = proto::kProtocolVersion;
@@ -107,6 +149,15 @@ void FakeBoard::handle(const proto::Frame& frame) {
       proto::JointCommand cmd{};
       if (!proto::decode_frame(frame, cmd)) return;
       ++commands;
+      {
+        std::lock_guard<std::mutex> lock(seen_mutex_);
+        seen_.push_back({frame.header.seq, frame.header.flags, hellos.load()});
+      }
+      if (!session_) {
+        send(proto::Nack{frame.header.seq, proto::MsgType::JointCommand, proto::Status::NoSession,
+                         0, 0, 0, 0, 0, 0});
+        return;
+      }
       if (cmd.count == 0) {
         send(proto::Nack{frame.header.seq, proto::MsgType::JointCommand,
                          proto::Status::BadJointCount, 0, 0, 0, 0, 0, 0});
@@ -116,8 +167,21 @@ void FakeBoard::handle(const proto::Frame& frame) {
       s.accel_raw[2] = 256;  // 1 g down
       s.accel_lsb_per_g = 256;
       s.joint_count = cmd.count;
-      for (uint8_t j = 0; j < cmd.count; ++j) s.positions[j] = cmd.targets[j];
-      s.flags = proto::kSampleMoved;
+      // Protocol v2: a retransmitted copy of the command last executed is answered, not re-run.
+      const bool duplicate = (frame.header.flags & proto::kFlagRetransmit) && executed_any_ &&
+                             frame.header.seq == last_executed_seq_;
+      if (duplicate) {
+        ++duplicates_answered;
+      } else {
+        ++moves;
+        executed_any_ = true;
+        last_executed_seq_ = frame.header.seq;
+        for (uint8_t j = 0; j < cmd.count; ++j)
+          positions_[j] = static_cast<int16_t>(
+              cmd.mode == proto::CommandMode::RelativeSteps ? positions_[j] + cmd.targets[j] : cmd.targets[j]);
+      }
+      for (uint8_t j = 0; j < cmd.count; ++j) s.positions[j] = positions_[j];
+      s.flags = duplicate ? 0 : proto::kSampleMoved;
       if (script_.stale_sample_first) {
         proto::SensorSample stale = s;
         stale.sample_counter = 999;
@@ -147,6 +211,10 @@ void FakeBoard::handle(const proto::Frame& frame) {
     case proto::MsgType::ConfigSet: {
       proto::ConfigSet set{};
       if (!proto::decode_frame(frame, set)) return;
+      if (script_.config_set == ConfigSetReply::Ack) {
+        send(proto::Ack{frame.header.seq, proto::MsgType::ConfigSet, proto::Status::Ok});
+        return;
+      }
       const bool ok = set.key == proto::ConfigKey::HeartbeatTimeoutMs && set.value >= 50 &&
                       set.value <= 5000;
       if (ok) script_.heartbeat_timeout_ms = static_cast<uint16_t>(set.value);
@@ -159,6 +227,11 @@ void FakeBoard::handle(const proto::Frame& frame) {
       return;
     case proto::MsgType::ClearEstop:
       ++clear_estops;
+      if (!session_) {
+        send(proto::Nack{frame.header.seq, proto::MsgType::ClearEstop, proto::Status::NoSession, 0,
+                         0, 0, 0, 0, 0});
+        return;
+      }
       send(proto::Ack{frame.header.seq, proto::MsgType::ClearEstop, proto::Status::Ok});
       return;
     default:

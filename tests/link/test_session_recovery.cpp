@@ -1,0 +1,276 @@
+// The session on a lossy or slow link, against the scripted fake board: what is re-sent, how, and
+// what a failure says. Losses are picked frames (faulty_transport.hpp), not random ones.
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <functional>
+#include <thread>
+
+#include "fake_board.hpp"
+#include "faulty_transport.hpp"
+#include "host/link/session.hpp"
+#include "raw_pty.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+using gaitlab::host::LinkError;
+using gaitlab::host::Session;
+using gaitlab::host::SessionOptions;
+using gaitlab::test::BoardScript;
+using gaitlab::test::FakeBoard;
+using gaitlab::test::LinkFaults;
+using gaitlab::test::lose_first;
+namespace proto = gaitlab::proto;
+using Clock = std::chrono::steady_clock;
+
+SessionOptions quick_options() {
+  SessionOptions o;
+  o.first_heartbeat_wait = 300ms;
+  o.hello_timeout = 150ms;
+  o.retransmit_timeout = 50ms;
+  o.command_timeout = 200ms;
+  o.hello_attempts = 2;
+  return o;
+}
+
+// A fake board on a pty, reached through a faulty transport.
+struct Rig {
+  gaitlab::test::RawPty pty;
+  std::shared_ptr<LinkFaults> faults = std::make_shared<LinkFaults>();
+  FakeBoard board;
+  explicit Rig(const BoardScript& script = {}) : board(pty.master, false, script) {}
+  std::unique_ptr<Session> open(const SessionOptions& o = quick_options()) {
+    return Session::open(gaitlab::test::make_faulty_transport(gaitlab::host::open_transport(pty.name), faults), o);
+  }
+};
+
+bool eventually(const std::function<bool()>& done, std::chrono::milliseconds limit) {
+  const auto deadline = Clock::now() + limit;
+  while (Clock::now() < deadline) {
+    if (done()) return true;
+    std::this_thread::sleep_for(5ms);
+  }
+  return done();
+}
+
+proto::JointCommand nudge(int16_t steps) {
+  proto::JointCommand cmd{};
+  cmd.mode = proto::CommandMode::RelativeSteps;
+  cmd.count = 2;
+  cmd.targets[0] = steps;
+  cmd.targets[1] = static_cast<int16_t>(-steps);
+  return cmd;
+}
+
+}  // namespace
+
+TEST_CASE("a lost JOINT_COMMAND is re-sent with its seq and the retransmit flag", "[link][retransmit]") {
+  Rig rig;
+  auto session = rig.open();
+  rig.faults->drop_to_board(lose_first(proto::MsgType::JointCommand, 1));
+  const gaitlab::host::RobotSample s = session->command(nudge(10));
+  CHECK(s.positions == std::vector<int16_t>{10, -10});
+  const auto seen = rig.board.commands_seen();
+  REQUIRE(seen.size() == 1);  // the first copy never arrived
+  CHECK((seen[0].flags & proto::kFlagRetransmit) != 0);
+  CHECK(rig.faults->dropped_to_board == 1);
+  CHECK(session->stats().retransmits == 1);
+  CHECK(session->stats().timeouts == 1);
+  CHECK(session->stats().reconnects == 0);
+}
+
+TEST_CASE("a lost SENSOR_SAMPLE is answered again by a copy and the relative move runs once", "[link][retransmit]") {
+  Rig rig;
+  auto session = rig.open();
+  rig.faults->drop_to_host(lose_first(proto::MsgType::SensorSample, 1));
+  const gaitlab::host::RobotSample s = session->command(nudge(25));
+  CHECK(s.positions == std::vector<int16_t>{25, -25});
+  const auto seen = rig.board.commands_seen();
+  REQUIRE(seen.size() == 2);
+  CHECK(seen[0].seq == seen[1].seq);
+  CHECK((seen[0].flags & proto::kFlagRetransmit) == 0);
+  CHECK((seen[1].flags & proto::kFlagRetransmit) != 0);
+  CHECK(rig.board.moves == 1);
+  CHECK(rig.board.duplicates_answered == 1);
+  // The next command is a new one: a new seq, no flag, and it moves.
+  CHECK(session->command(nudge(5)).positions == std::vector<int16_t>{30, -30});
+  CHECK(rig.board.moves == 2);
+}
+
+TEST_CASE("five lost copies of a command in a row cost no reconnect", "[link][retransmit]") {
+  Rig rig;
+  auto session = rig.open();
+  rig.faults->drop_to_board(lose_first(proto::MsgType::JointCommand, 5));
+  CHECK(session->command(nudge(1)).positions == std::vector<int16_t>{1, -1});
+  CHECK(session->stats().retransmits == 5);
+  CHECK(session->stats().reconnects == 0);
+  CHECK(rig.board.hellos == 1);
+}
+
+TEST_CASE("after the copies run out the session re-handshakes and re-sends the same seq flagged",
+          "[link][retransmit]") {
+  Rig rig;
+  SessionOptions o = quick_options();
+  o.retransmits = 1;
+  auto session = rig.open(o);
+  // Every command is lost until the board has seen a second HELLO.
+  rig.faults->drop_to_board([&](const proto::Frame& f) {
+    return f.header.type == proto::MsgType::JointCommand && rig.board.hellos < 2;
+  });
+  CHECK(session->command(nudge(7)).positions == std::vector<int16_t>{7, -7});
+  CHECK(session->stats().reconnects == 1);
+  CHECK_THAT(session->stats().last_reconnect_reason, Catch::Contains("no answer to JOINT_COMMAND"));
+  const auto seen = rig.board.commands_seen();
+  REQUIRE(seen.size() == 1);
+  CHECK(seen[0].hellos_before == 2);
+  CHECK((seen[0].flags & proto::kFlagRetransmit) != 0);
+  CHECK(rig.faults->dropped_to_board == 2);
+}
+
+TEST_CASE("a command that no copy gets through to is a LinkError counting the copies", "[link][retransmit]") {
+  Rig rig;
+  SessionOptions o = quick_options();
+  o.retransmits = 2;
+  o.reconnect = false;
+  auto session = rig.open(o);
+  rig.faults->drop_to_board([](const proto::Frame& f) { return f.header.type == proto::MsgType::JointCommand; });
+  CHECK_THROWS_WITH(session->command(nudge(1)), Catch::Contains("no answer to JOINT_COMMAND seq") &&
+                                                    Catch::Contains("in 3 copies"));
+  CHECK(session->stats().timeouts == 3);
+}
+
+TEST_CASE("CLEAR_ESTOP and CONFIG_SET are re-sent when their answers are lost", "[link][retransmit]") {
+  Rig rig;
+  auto session = rig.open();
+  rig.faults->drop_to_host(lose_first(proto::MsgType::Ack, 1));
+  session->resume();
+  CHECK(rig.board.clear_estops == 2);
+  rig.faults->drop_to_host(lose_first(proto::MsgType::ConfigValue, 1));
+  CHECK(session->config_set(proto::ConfigKey::HeartbeatTimeoutMs, 200) == 200);
+  rig.faults->drop_to_board(lose_first(proto::MsgType::ConfigGet, 1));
+  CHECK(session->config_get(proto::ConfigKey::HeartbeatTimeoutMs) == 200);
+  CHECK(session->stats().retransmits == 3);
+  CHECK(session->stats().reconnects == 0);
+}
+
+TEST_CASE("a CONFIG_SET answered by an ACK is a LinkError naming the ACK", "[link][session]") {
+  BoardScript script;
+  script.config_set = gaitlab::test::ConfigSetReply::Ack;
+  Rig rig(script);
+  auto session = rig.open();
+  CHECK_THROWS_WITH(session->config_set(proto::ConfigKey::HeartbeatTimeoutMs, 200),
+                    Catch::Contains("answered CONFIG_SET key 1 with an ACK (status ok)") &&
+                        Catch::Contains("not a CONFIG_VALUE"));
+  CHECK(session->stats().retransmits == 0);  // an answer, if a wrong one: not re-sent
+  CHECK(session->config_get(proto::ConfigKey::HeartbeatTimeoutMs) == 250);
+}
+
+TEST_CASE("a HELLO answered by an ACK is a LinkError, not a crash", "[link][session]") {
+  BoardScript script;
+  script.hello = gaitlab::test::HelloReply::Ack;
+  Rig rig(script);
+  CHECK_THROWS_WITH(rig.open(), Catch::Contains("answered HELLO with an ACK"));
+}
+
+TEST_CASE("a round trip longer than the HELLO timeout still opens the session, heartbeats flowing",
+          "[link][latency]") {
+  Rig rig;
+  rig.faults->set_delay(350ms);
+  SessionOptions o;  // the defaults: 500 ms per HELLO, shorter than the 700 ms round trip
+  auto session = rig.open(o);
+  CHECK(session->stats().rtt_ms >= 650.0);
+  // The second HELLO went out before the first's CAPABILITIES came; it reaches the board later.
+  CHECK(eventually([&] { return rig.board.hellos >= 2; }, 2s));
+  session->resume();
+  CHECK(session->command(nudge(3)).positions == std::vector<int16_t>{3, -3});
+  // The board's session began when the first HELLO arrived, a round trip before the host knew.
+  CHECK(rig.board.longest_host_gap_ms < 200);
+  CHECK(session->stats().reconnects == 0);
+  CHECK(session->stats().retransmits == 0);  // waits follow the measured round trip
+}
+
+TEST_CASE("a board watchdog and a board restart are told apart and both re-handshake", "[link][session]") {
+  Rig rig;
+  auto session = rig.open();
+  CHECK(session->command(nudge(1)).positions.size() == 2);
+
+  rig.board.send_fault(proto::FaultCode::LinkTimeout);
+  rig.board.end_session(false);
+  REQUIRE(eventually([&] { return !session->alive(); }, 2s));
+  CHECK(session->command(nudge(1)).positions.size() == 2);
+  std::string why = session->stats().last_reconnect_reason;
+  CHECK_THAT(why, Catch::Contains("watchdog"));
+  CHECK_THAT(why, !Catch::Contains("restarted"));
+  CHECK(session->stats().board_link_timeouts == 1);
+
+  rig.board.end_session(true);
+  REQUIRE(eventually([&] { return !session->alive(); }, 2s));
+  CHECK(session->command(nudge(1)).positions.size() == 2);
+  why = session->stats().last_reconnect_reason;
+  CHECK_THAT(why, Catch::Contains("the board restarted (its uptime fell from"));
+  CHECK(session->stats().board_restarts == 1);
+  CHECK(session->stats().reconnects == 2);
+}
+
+TEST_CASE("a CLEAR_ESTOP refused with no_session re-handshakes and is sent again", "[link][session]") {
+  Rig rig;
+  auto session = rig.open();
+  rig.board.mute_heartbeats = true;  // only the NACK can tell
+  rig.board.end_session(false);
+  session->resume();
+  CHECK(rig.board.clear_estops == 2);
+  CHECK(session->stats().reconnects == 1);
+  CHECK_THAT(session->stats().last_reconnect_reason,
+             Catch::Contains("answered CLEAR_ESTOP seq") && Catch::Contains("not a restart"));
+}
+
+TEST_CASE("a board with a shared secret takes a HELLO whose auth answers its challenge", "[link][auth]") {
+  BoardScript script;
+  script.secret = "correct horse";
+  Rig rig(script);
+  SessionOptions o = quick_options();
+  o.secret = "correct horse";
+  auto session = rig.open(o);
+  CHECK(session->command(nudge(2)).positions.size() == 2);
+  // A second handshake answers the new challenge.
+  rig.board.end_session(false);
+  REQUIRE(eventually([&] { return !session->alive(); }, 2s));
+  CHECK(session->command(nudge(2)).positions.size() == 2);
+  CHECK(rig.board.refused_hellos == 0);
+  CHECK(rig.board.hellos == 2);
+}
+
+TEST_CASE("a wrong or missing secret is a LinkError naming --secret-file, not retried", "[link][auth]") {
+  BoardScript script;
+  script.secret = "correct horse";
+  Rig rig(script);
+  SessionOptions o = quick_options();
+  o.secret = "battery staple";
+  CHECK_THROWS_WITH(rig.open(o), Catch::Contains("the robot refused our HELLO: wrong or missing shared secret (--secret-file)"));
+  CHECK(rig.board.hellos == 1);
+  CHECK_THROWS_WITH(rig.open(), Catch::Contains("wrong or missing shared secret"));
+}
+
+TEST_CASE("a robot in use names its owner and --take-over takes it", "[link][auth]") {
+  BoardScript script;
+  script.owner_addr = 0xC0A80114u;  // 192.168.1.20
+  script.owner_port = 50123;
+  Rig rig(script);
+  CHECK_THROWS_WITH(rig.open(), Catch::Contains("the robot is in use by 192.168.1.20:50123 (hostd --take-over takes it)"));
+  CHECK(rig.board.hellos == 1);
+  SessionOptions o = quick_options();
+  o.take_over = true;
+  auto session = rig.open(o);
+  CHECK(session->command(nudge(1)).positions.size() == 2);
+}
+
+TEST_CASE("host heartbeats go out at least every 40 ms, so the board's watchdog survives loss", "[link][session]") {
+  Rig rig;
+  const SessionOptions o = quick_options();  // the default heartbeat period
+  CHECK(o.heartbeat_period <= 40ms);
+  auto session = rig.open(o);
+  const int before = rig.board.host_heartbeats;
+  std::this_thread::sleep_for(500ms);  // the idle caller under test, not a synchronisation
+  CHECK(rig.board.host_heartbeats - before >= 10);
+  CHECK(rig.board.longest_host_gap_ms < 200);
+}
