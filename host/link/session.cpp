@@ -186,15 +186,21 @@ std::string Session::no_session_reason(const std::string& what) const {
          " and rising: not a restart)";
 }
 
-void Session::handle_heartbeat(const proto::Heartbeat& hb, Clock::time_point now) {
-  const bool went_back = last_heartbeat_ && hb.uptime_ms < last_heartbeat_->uptime_ms;
+void Session::handle_heartbeat(const proto::Heartbeat& hb, uint8_t seq, Clock::time_point now) {
+  // A link that duplicates frames repeats a heartbeat whole, its seq included.
+  const bool repeat = last_heartbeat_ && hb.uptime_ms == last_heartbeat_->uptime_ms && seq == last_heartbeat_seq_;
+  if (repeat) return;
+  // Heartbeats are 100 ms apart, so an uptime that did not rise (a board restarted within its
+  // first heartbeat period sends 0 twice) means a restart as surely as one that fell.
+  const bool went_back = last_heartbeat_ && hb.uptime_ms <= last_heartbeat_->uptime_ms;
   if (went_back) {
     ++board_restarts_;
     restart_seen_ = true;
-    restart_note_ = "its uptime fell from " + std::to_string(last_heartbeat_->uptime_ms) + " to " +
+    restart_note_ = "its uptime went from " + std::to_string(last_heartbeat_->uptime_ms) + " to " +
                     std::to_string(hb.uptime_ms) + " ms";
   }
   last_heartbeat_ = hb;
+  last_heartbeat_seq_ = seq;
   ++heartbeats_rx_;
   last_board_heartbeat_ = now;
   board_bad_frames_ = hb.bad_frames;
@@ -214,7 +220,7 @@ void Session::handle_frame(const proto::Frame& frame) {
     case proto::MsgType::Heartbeat: {
       proto::Heartbeat hb{};
       if (!proto::decode_frame(frame, hb)) return;
-      handle_heartbeat(hb, now);
+      handle_heartbeat(hb, frame.header.seq, now);
       break;
     }
     case proto::MsgType::Capabilities: {

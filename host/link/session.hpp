@@ -144,7 +144,7 @@ class Session final : public Robot {
   void stop_reader();
   void reader_loop();
   void handle_frame(const proto::Frame& frame);
-  void handle_heartbeat(const proto::Heartbeat& hb, Clock::time_point now);
+  void handle_heartbeat(const proto::Heartbeat& hb, uint8_t seq, Clock::time_point now);
   void send_heartbeat();
   // Under mutex_: ends the session's liveness with `why` (the first reason wins).
   void mark_dead(const std::string& why);
@@ -236,6 +236,7 @@ class Session final : public Robot {
   proto::FaultCode last_fault_ = proto::FaultCode::None;
   std::optional<proto::SensorSample> last_sample_;
   std::optional<proto::Heartbeat> last_heartbeat_;
+  uint8_t last_heartbeat_seq_ = 0;  // its frame's seq
   proto::RxCounters rx_totals_{};  // copied from rx_ by the reader thread
 
   bool reader_stop_ = false;  // under mutex_

@@ -34,6 +34,8 @@ class Splitter {
       } else {
         last_due_ = std::max(last_due_, Clock::now() + faults.delay);
         out.push_back({last_due_, partial_});
+        if (framed && !to_board && faults.twice_to_host && faults.twice_to_host(probe_.frame()))
+          out.push_back({last_due_, partial_});
       }
       partial_.clear();
     }

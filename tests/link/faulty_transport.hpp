@@ -29,10 +29,17 @@ struct LinkFaults {
     to_host = std::move(r);
   }
 
+  // Returns true to deliver the frame twice (a relay that duplicates).
+  void duplicate_to_host(Rule r) {
+    std::lock_guard<std::mutex> lock(mutex);
+    twice_to_host = std::move(r);
+  }
+
   std::mutex mutex;
   std::chrono::milliseconds delay{0};
   Rule to_board;
   Rule to_host;
+  Rule twice_to_host;
   int dropped_to_board = 0;
   int dropped_to_host = 0;
 };

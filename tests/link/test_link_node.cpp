@@ -11,6 +11,7 @@
 #include <chrono>
 #include <thread>
 
+#include "faulty_transport.hpp"
 #include "firmware/core/node.hpp"
 #include "host/link/session.hpp"
 #include "raw_pty.hpp"
@@ -43,8 +44,9 @@ class PtyHal final : public node::Hal {
         std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - start_).count());
   }
   void joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) override {
+    ++moves;
     for (uint8_t i = 0; i < count && i < 8; ++i) positions_[i] = targets[i];
-    busy_until_ = Clock::now() + std::chrono::milliseconds(duration_ms);
+    busy_until_ = Clock::now() + std::chrono::milliseconds(duration_ms + slow_move_ms);
   }
   bool joints_busy() override { return Clock::now() < busy_until_; }
   void joints_read(int16_t* positions, uint8_t count) override {
@@ -63,6 +65,9 @@ class PtyHal final : public node::Hal {
   }
   std::atomic<int> link_timeouts{0};
   std::atomic<int> sessions{0};
+  std::atomic<int> moves{0};
+  // Rate-limited joints: a move takes this much longer than the command's duration_ms.
+  std::atomic<int> slow_move_ms{0};
 
  private:
   int fd_;
@@ -85,7 +90,8 @@ node::BoardInfo mega_info() {
   return info;
 }
 
-// The node's main loop on a thread, over the master side of a raw pty.
+// The node's main loop on a thread, over the master side of a raw pty; the session reaches it
+// through a faulty transport (no faults unless a test sets them).
 struct NodeBench {
   gaitlab::test::RawPty pty;
   const int& master = pty.master;
@@ -94,6 +100,7 @@ struct NodeBench {
   std::unique_ptr<node::Node> board;
   std::atomic<bool> stop{false};
   std::thread loop;
+  std::shared_ptr<gaitlab::test::LinkFaults> faults = std::make_shared<gaitlab::test::LinkFaults>();
 
   NodeBench() {
     REQUIRE(::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK) == 0);
@@ -120,6 +127,9 @@ struct NodeBench {
   void restart() {
     halt();
     start();
+  }
+  std::unique_ptr<Session> open(const SessionOptions& o) {
+    return Session::open(gaitlab::test::make_faulty_transport(gaitlab::host::open_transport(name), faults), o);
   }
 };
 
@@ -213,4 +223,60 @@ TEST_CASE("a node that restarts mid-session gets a new handshake and the command
   CHECK(s.positions == std::vector<int16_t>{60, -60});
   CHECK(session->stats().reconnects == 1);
   CHECK(bench.hal->sessions == 2);
+  CHECK_THAT(session->stats().last_reconnect_reason, Catch::Contains("the board restarted"));
+}
+
+TEST_CASE("a 300 ms one-way delay gives a session whose CLEAR_ESTOP and commands succeed", "[link][node][latency]") {
+  NodeBench bench;
+  bench.faults->set_delay(300ms);
+  auto session = bench.open(SessionOptions{});  // the defaults hostd runs with
+  session->resume();
+  for (int i = 1; i <= 3; ++i)
+    CHECK(session->command(move_to(int16_t(10 * i), 0)).positions == std::vector<int16_t>{int16_t(10 * i), 0});
+  CHECK(bench.hal->link_timeouts == 0);
+  CHECK(session->stats().reconnects == 0);
+  CHECK(session->stats().rtt_ms >= 550.0);
+}
+
+TEST_CASE("a delay that starts mid-run is recovered and named as the board's watchdog, not a restart",
+          "[link][node][latency]") {
+  NodeBench bench;
+  auto session = bench.open(SessionOptions{});
+  CHECK(session->command(move_to(5, 5)).positions == std::vector<int16_t>{5, 5});
+  bench.faults->set_delay(300ms);  // longer than the node's 250 ms watchdog: it fires once
+  CHECK(session->command(move_to(6, 6)).positions == std::vector<int16_t>{6, 6});
+  CHECK(session->command(move_to(7, 7)).positions == std::vector<int16_t>{7, 7});
+  CHECK(bench.hal->link_timeouts >= 1);
+  CHECK(session->stats().reconnects >= 1);
+  const std::string why = session->stats().last_reconnect_reason;
+  CHECK_THAT(why, Catch::Contains("watchdog"));
+  CHECK_THAT(why, !Catch::Contains("restarted"));
+  CHECK(session->stats().board_restarts == 0);
+}
+
+TEST_CASE("five host heartbeats lost in a row do not trip the node's 250 ms watchdog", "[link][node]") {
+  NodeBench bench;
+  auto session = bench.open(quick_options());
+  (void)session->command(move_to(1, 1));
+  int n = 0;
+  bench.faults->drop_to_board([&](const proto::Frame& f) {
+    return f.header.type == proto::MsgType::Heartbeat && (n++ % 6) != 5;  // 5 lost, 1 through
+  });
+  std::this_thread::sleep_for(1s);  // the idle caller under test, not a synchronisation
+  CHECK(bench.faults->dropped_to_board >= 20);
+  CHECK(bench.hal->link_timeouts == 0);
+  CHECK(session->alive());
+}
+
+TEST_CASE("a copy that comes during a slow move is answered busy and the move's sample is taken",
+          "[link][node][retransmit]") {
+  NodeBench bench;
+  SessionOptions o = quick_options();
+  o.retransmit_timeout = 50ms;
+  auto session = bench.open(o);
+  bench.hal->slow_move_ms = 300;  // longer than the first waits: copies go out during the move
+  CHECK(session->command(move_to(70, 80)).positions == std::vector<int16_t>{70, 80});
+  CHECK(session->stats().retransmits >= 1);
+  CHECK(session->stats().reconnects == 0);
+  CHECK(bench.hal->moves == 1);
 }

@@ -207,9 +207,26 @@ TEST_CASE("a board watchdog and a board restart are told apart and both re-hands
   REQUIRE(eventually([&] { return !session->alive(); }, 2s));
   CHECK(session->command(nudge(1)).positions.size() == 2);
   why = session->stats().last_reconnect_reason;
-  CHECK_THAT(why, Catch::Contains("the board restarted (its uptime fell from"));
+  CHECK_THAT(why, Catch::Contains("the board restarted (its uptime went from"));
   CHECK(session->stats().board_restarts == 1);
   CHECK(session->stats().reconnects == 2);
+}
+
+TEST_CASE("duplicated heartbeats and samples neither end the session nor answer the next command",
+          "[link][session]") {
+  Rig rig;
+  auto session = rig.open();
+  rig.faults->duplicate_to_host([](const proto::Frame& f) {
+    return f.header.type == proto::MsgType::Heartbeat || f.header.type == proto::MsgType::SensorSample;
+  });
+  for (int i = 1; i <= 5; ++i) {
+    const gaitlab::host::RobotSample s = session->command(nudge(1));
+    CHECK(s.positions == std::vector<int16_t>{int16_t(i), int16_t(-i)});
+  }
+  REQUIRE(eventually([&] { return session->stats().heartbeats_rx >= 6; }, 2s));
+  CHECK(session->alive());
+  CHECK(session->stats().board_restarts == 0);
+  CHECK(session->stats().reconnects == 0);
 }
 
 TEST_CASE("a CLEAR_ESTOP refused with no_session re-handshakes and is sent again", "[link][session]") {
