@@ -280,3 +280,21 @@ TEST_CASE("a copy that comes during a slow move is answered busy and the move's 
   CHECK(session->stats().reconnects == 0);
   CHECK(bench.hal->moves == 1);
 }
+
+TEST_CASE("a relative move whose sample is lost runs once on the real node", "[link][node][retransmit]") {
+  NodeBench bench;
+  auto session = bench.open(quick_options());
+  bench.faults->drop_to_host(gaitlab::test::lose_first(proto::MsgType::SensorSample, 1));
+  proto::JointCommand nudge{};
+  nudge.mode = proto::CommandMode::RelativeSteps;
+  nudge.count = 2;
+  nudge.targets[0] = 10;
+  nudge.targets[1] = -10;
+  CHECK(session->command(nudge).positions == std::vector<int16_t>{10, -10});
+  CHECK(bench.faults->dropped_to_host == 1);
+  CHECK(session->stats().retransmits >= 1);
+  CHECK(bench.hal->moves == 1);
+  // A new command is not a copy: it moves.
+  CHECK(session->command(nudge).positions == std::vector<int16_t>{20, -20});
+  CHECK(bench.hal->moves == 2);
+}
