@@ -384,30 +384,38 @@ void Session::handshake() {
                  challenge, hello.nonce, hello.auth);
     const milliseconds wait = rtt_.timeout(options_.hello_timeout);
     lock.unlock();
-    (void)send_with(encoder_of(hello), std::nullopt, 0, [&](uint8_t seq) {
-      pending_.seqs.push_back(seq);
-      pending_.hellos.push_back({seq, hello.nonce, challenge, Clock::now()});
-    });
+    try {
+      (void)send_with(encoder_of(hello), std::nullopt, 0, [&](uint8_t seq) {
+        pending_.seqs.push_back(seq);
+        pending_.hellos.push_back({seq, hello.nonce, challenge, Clock::now()});
+      });
+    } catch (const LinkError& e) {
+      lock.lock();
+      fail(e.what());
+    }
     lock.lock();
-    if (!wait_answer(lock, Clock::now() + wait, false)) {
+    // An Unauthorized answering a HELLO whose challenge the board has replaced since (it answered
+    // an earlier HELLO whose CAPABILITIES was lost) is stale: the HELLOs after it may still pass.
+    const auto stale_refusal = [&] {
+      if (!pending_.nack || pending_.nack->status != proto::Status::Unauthorized) return false;
+      const uint8_t seq = pending_.nack->ref_seq;
+      const auto refused = std::find_if(pending_.hellos.begin(), pending_.hellos.end(),
+                                        [&](const HelloSent& h) { return h.seq == seq; });
+      const uint32_t now_challenge = last_heartbeat_ ? last_heartbeat_->challenge : 0;
+      return refused != pending_.hellos.end() && refused->challenge != now_challenge;
+    };
+    const Clock::time_point deadline = Clock::now() + wait;
+    bool answered = wait_answer(lock, deadline, false);
+    while (answered && stale_refusal()) {
+      pending_.nack.reset();
+      pending_.answered = false;
+      answered = wait_answer(lock, deadline, false);
+    }
+    if (!answered) {
       ++timeouts_;
       continue;
     }
-    if (pending_.nack) {
-      const proto::Nack nack = *pending_.nack;
-      const auto refused = std::find_if(pending_.hellos.begin(), pending_.hellos.end(),
-                                        [&](const HelloSent& h) { return h.seq == nack.ref_seq; });
-      const uint32_t now_challenge = last_heartbeat_ ? last_heartbeat_->challenge : 0;
-      // The board moved to a new challenge after that HELLO went out (it answered an earlier one
-      // whose CAPABILITIES was lost): try again with the new one.
-      if (nack.status == proto::Status::Unauthorized && refused != pending_.hellos.end() &&
-          refused->challenge != now_challenge) {
-        pending_.nack.reset();
-        pending_.answered = false;
-        continue;
-      }
-      fail(hello_refusal(nack));
-    }
+    if (pending_.nack) fail(hello_refusal(*pending_.nack));
     if (!pending_.caps) fail(name_ + ": board answered HELLO with " + answer_text(pending_) + ", not CAPABILITIES");
     const proto::Capabilities caps = *pending_.caps;
     if (caps.protocol_version != proto::kProtocolVersion || caps.schema_hash != proto::kSchemaHash)

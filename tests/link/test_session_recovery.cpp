@@ -257,6 +257,22 @@ TEST_CASE("a board with a shared secret takes a HELLO whose auth answers its cha
   CHECK(rig.board.hellos == 2);
 }
 
+TEST_CASE("a refusal of a HELLO that answered a spent challenge is not final", "[link][auth]") {
+  BoardScript script;
+  script.secret = "correct horse";
+  Rig rig(script);
+  // The board takes the first HELLO and moves to a new challenge, but its CAPABILITIES is lost;
+  // the second HELLO left before the new challenge arrived and is refused.
+  rig.faults->set_delay(300ms);
+  rig.faults->drop_to_host(lose_first(proto::MsgType::Capabilities, 1));
+  SessionOptions o;
+  o.secret = "correct horse";
+  o.hello_attempts = 4;  // two of them answered too late or refused on a 600 ms round trip
+  auto session = rig.open(o);
+  CHECK(rig.board.refused_hellos >= 1);
+  CHECK(session->command(nudge(4)).positions == std::vector<int16_t>{4, -4});
+}
+
 TEST_CASE("a wrong or missing secret is a LinkError naming --secret-file, not retried", "[link][auth]") {
   BoardScript script;
   script.secret = "correct horse";
