@@ -320,7 +320,9 @@ void TcpHostLink::refuse(Connection& c, const proto::Frame& frame, proto::Status
     nack.owner_port = owner_->peer_port;
   }
   send_own(c, nack);
-  begin_close(c, "");
+  // The owner keeps its connection (and the node its session): a HELLO it got wrong changes
+  // nothing. Anyone else has nothing more to say here.
+  if (&c != owner_) begin_close(c, "");
 }
 
 void TcpHostLink::forward(const Connection& c) { to_node_.insert(to_node_.end(), c.raw.begin(), c.raw.end()); }

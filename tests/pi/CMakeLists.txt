@@ -10,3 +10,8 @@ gaitlab_add_test(test_pi_binary LABEL integration
   SOURCES test_brat_node_binary.cpp test_brat_node_live.cpp test_brat_node_owner.cpp
   LIBS gaitlab_pi Threads::Threads util)
 add_dependencies(test_pi_binary brat-node)
+# hostd against the real brat-node over TCP: --secret-file and --take-over as the operator meets them.
+gaitlab_add_test(test_pi_hostd LABEL integration
+  SOURCES test_hostd_brat_node.cpp
+  LIBS gaitlab_pi Threads::Threads util)
+add_dependencies(test_pi_hostd brat-node hostd)

@@ -395,6 +395,16 @@ TEST_CASE("with a secret, a HELLO's auth must answer its own connection's challe
     REQUIRE(pump_until(link, to_node, [&] { return taker.got(nack); }));
     CHECK(nack.status == proto::Status::Unauthorized);
     CHECK(link.challenge() == hb.challenge);
+
+    // The owner's own HELLO with a wrong auth is refused too, and it stays the owner.
+    to_node.clear();
+    (void)good.send(hello(11));
+    nack = {};
+    REQUIRE(pump_until(link, to_node, [&] { return good.got(nack); }));
+    CHECK(nack.status == proto::Status::Unauthorized);
+    CHECK(to_node.empty());
+    CHECK(link.connected());
+    CHECK_FALSE(good.eof());
   }
 }
 
