@@ -29,8 +29,8 @@ const char* usage_text() {
          "  --link DEV       host link on a serial device, e.g. /dev/ttyGS0\n"
          "  --link-baud N    its baud rate (default 250000)\n"
          "  --listen URL     host link over TCP, one host session at a time, e.g. tcp://0.0.0.0:5760\n"
-         "  --secret-file PATH  a HELLO over TCP must prove it knows this file's secret; the file\n"
-         "                   must not be readable by other users (chmod 600)\n"
+         "  --secret-file F  HELLOs over TCP must answer a challenge with this file's secret\n"
+         "                   (a file other users cannot read: chmod 600)\n"
          "  --self-test      check the program's own code paths without hardware, then exit\n"
          "exit codes: 0 ok, 1 runtime failure, 2 usage\n";
 }

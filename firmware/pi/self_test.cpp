@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "common/frame.hpp"
+#include "common/hmac_sha256.hpp"
 #include "firmware/core/node.hpp"
 #include "firmware/pi/brat_config.hpp"
 #include "firmware/pi/brat_hal.hpp"
@@ -157,11 +158,27 @@ bool check_handshake(std::string& failure) {
   return true;
 }
 
+// The HELLO auth on this CPU (the Pi's ARM, or qemu-arm) against a vector computed with Python's
+// hmac module: a wrong shift or word size would lock every host out.
+bool check_auth(std::string& failure) {
+  const uint8_t secret[] = {'b', 'r', 'a', 't', ' ', 's', 'e', 'c', 'r', 'e', 't'};
+  const uint8_t want[proto::kHelloAuthSize] = {0xce, 0xb7, 0x05, 0x9c, 0x25, 0xa1, 0x6c, 0xef};
+  uint8_t got[proto::kHelloAuthSize];
+  hello_auth(secret, sizeof secret, 0x12345678u, 99u, got);
+  for (uint8_t i = 0; i < proto::kHelloAuthSize; ++i) {
+    if (got[i] != want[i]) {
+      failure = "hello_auth: HMAC-SHA256 of challenge 0x12345678 and nonce 99 differs from the reference";
+      return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 bool run_self_test(std::string& failure) {
   return check_config(failure) && check_mapping(failure) && check_driver(failure) &&
-         check_handshake(failure);
+         check_handshake(failure) && check_auth(failure);
 }
 
 }  // namespace gaitlab::pi
