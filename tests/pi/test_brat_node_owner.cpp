@@ -143,7 +143,7 @@ TEST_CASE("a take-over starts a fresh session and the old owner's connection is 
   moves(taker, rig, 1700);
 }
 
-TEST_CASE("with a secret, a missing or wrong auth gets unauthorized and no motion; the right one a session",
+TEST_CASE("with a secret, a missing or wrong auth gets unauthorized and no motion, the right one a session",
           "[pi][binary][owner]") {
   const std::string secret = "brat secret 7";
   BratNodeRig rig("owner-secret", {"--secret-file", write_secret("owner-secret", secret)});

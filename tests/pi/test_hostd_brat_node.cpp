@@ -47,7 +47,7 @@ Probe probe(const BratNodeRig& rig, std::vector<std::string> extra) {
 
 }  // namespace
 
-TEST_CASE("hostd probe with brat-node's secret file gets a session; without it or with another it is refused",
+TEST_CASE("hostd probe with brat-node's secret file gets a session, without it or with another it is refused",
           "[pi][binary][hostd]") {
   const std::string secret = "the BRAT's own secret";
   BratNodeRig rig("hostd-secret", {"--secret-file", secret_file("node", secret)});
@@ -66,7 +66,7 @@ TEST_CASE("hostd probe with brat-node's secret file gets a session; without it o
   CHECK(rig.wait_log("wrong auth"));
 }
 
-TEST_CASE("hostd probe while another host drives the robot names it; with --take-over it takes the robot",
+TEST_CASE("hostd probe while another host drives the robot names it, with --take-over it takes the robot",
           "[pi][binary][hostd]") {
   BratNodeRig rig("hostd-in-use");
   Host owner(rig.connect());
