@@ -30,6 +30,9 @@ void check_backend_flags(const ConnectOptions& c, bool emulate) {
   if (c.port && c.in_process) {
     throw ConfigError("--in-process runs the emulator inside hostd; it cannot go with --port " + excerpt(*c.port));
   }
+  // Checked (and the secret file read) before anything is created, such as a run directory.
+  SessionOptions scratch;
+  apply_link_flags(c.port, c.secret_file, c.take_over, scratch);
 }
 
 nlohmann::json capabilities_json(const proto::Capabilities& c) {
@@ -401,6 +404,7 @@ int run_probe(const ProbeArgs& args) {
   options.hello_timeout = std::chrono::milliseconds(std::max(1, args.timeout_ms / 6));
   options.reconnect = false;
   check_port_argument(args.port, args.baud);
+  apply_link_flags(args.port, args.secret_file, args.take_over, options);
   std::unique_ptr<Session> session;
   try {
     session = Session::open_port(args.port, args.baud, options);

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <thread>
 
+#include "firmware/pi/secret_file.hpp"
 #include "host/app/emulator_support.hpp"
 #include "host/app/inprocess_transport.hpp"
 #include "host/config/config_error.hpp"
@@ -50,6 +51,22 @@ void check_port_argument(const std::string& port, uint32_t baud) {
   if (number.size() > 5 || number.find_first_not_of("0123456789") != std::string::npos ||
       std::stoul(number) == 0 || std::stoul(number) > 65535) {
     throw ConfigError(bad + "\"" + excerpt(number) + "\" is not a TCP port number (1..65535)");
+  }
+}
+
+void apply_link_flags(const std::optional<std::string>& port, const std::optional<std::string>& secret_file,
+                      bool take_over, SessionOptions& session) {
+  if (take_over && !port) throw ConfigError("--take-over needs --port (a brat-node's tcp://HOST:PORT)");
+  session.take_over = take_over;
+  if (!secret_file) return;
+  if (!port || port->rfind("tcp://", 0) != 0) {
+    throw ConfigError("--secret-file " + excerpt(*secret_file) + " applies to --port tcp://HOST:PORT (brat-node) only, not to " +
+                      (port ? "--port " + excerpt(*port) : std::string("the emulator")));
+  }
+  try {
+    session.secret = pi::read_secret_file(*secret_file);
+  } catch (const pi::SecretFileError& e) {
+    throw ConfigError(std::string("--secret-file: ") + e.what());
   }
 }
 
@@ -124,13 +141,14 @@ Connection connect_for_run(const ConnectOptions& options) {
     what = "gaitlab-emu on " + c.emulator->port().string();
   }
   const std::string port = c.emulator ? c.emulator->port().string() : options.port.value_or("");
+  SessionOptions session = options.session;
+  apply_link_flags(options.port, options.secret_file, options.take_over, session);
   auto access = std::make_shared<EmulatorAccess*>(nullptr);
   c.robot = open_unless_stopped(
-      [options, port, access]() -> std::unique_ptr<Robot> {
+      [options, session, port, access]() -> std::unique_ptr<Robot> {
         std::unique_ptr<Session> s =
-            port.empty() ? Session::open(make_inprocess_transport(options.robot, options.seed, access.get()),
-                                         options.session)
-                         : Session::open_port(port, options.baud, options.session);
+            port.empty() ? Session::open(make_inprocess_transport(options.robot, options.seed, access.get()), session)
+                         : Session::open_port(port, options.baud, session);
         s->resume();
         return s;
       },
