@@ -18,6 +18,8 @@ extern "C" {
 
 #include "common/frame.hpp"
 #include "firmware/mega/board_pins.hpp"
+#include "sim/avr/elf_file.hpp"
+#include "sim/avr/uart_line.hpp"
 
 namespace gaitlab::sim {
 namespace {
@@ -54,6 +56,11 @@ constexpr uint8_t kTwiMtxAdrAck = 0x18, kTwiMtxAdrNack = 0x20, kTwiMtxDataAck = 
 constexpr uint8_t kTwiMrxAdrAck = 0x40, kTwiMrxAdrNack = 0x48, kTwiMrxDataAck = 0x50, kTwiMrxDataNack = 0x58;
 constexpr uint8_t kTwiNoState = 0xF8;
 
+// MCUSR (data address 0x54) and its watchdog reset flag (datasheet §12.5.1).
+constexpr avr_io_addr_t kMcusrAddress = 0x54;
+constexpr uint8_t kWdrf = 1 << 3;
+constexpr uint64_t kRxLostEventCycles = 16000000 / 10;
+
 int phase_of(uint8_t pattern) {
   for (int i = 0; i < 8; ++i) {
     if (pins::kHalfStepSequence[i] == pattern) return i;
@@ -68,8 +75,9 @@ void no_sleep(avr_t*, avr_cycle_count_t) {}
 
 struct AvrBoard::Sim {
   avr_t* avr = nullptr;
-  avr_irq_t* uart_in = nullptr;
+  std::unique_ptr<UartRxLine> rx_line;
   avr_int_vector_t* twi_vector = nullptr;
+  void (*mcu_reset)(avr_t*) = nullptr;  // the core's own reset work, chained by Hooks::reset
 };
 
 struct AvrBoard::Observers {
@@ -81,8 +89,13 @@ struct AvrBoard::Hooks {
   static void uart_out(avr_irq_t*, uint32_t value, void* p) {
     static_cast<AvrBoard*>(p)->on_uart_out(static_cast<uint8_t>(value));
   }
-  static void uart_xon(avr_irq_t*, uint32_t, void* p) { static_cast<AvrBoard*>(p)->uart_xon_ = true; }
-  static void uart_xoff(avr_irq_t*, uint32_t, void* p) { static_cast<AvrBoard*>(p)->uart_xon_ = false; }
+  // avr_reset calls this (the watchdog's reset reaches it too); custom.data is free while no
+  // custom init/deinit is set.
+  static void reset(avr_t* avr) {
+    auto* board = static_cast<AvrBoard*>(avr->custom.data);
+    board->sim_->mcu_reset(avr);
+    board->core_reset_ = true;
+  }
   static void twcr_write(avr_t*, avr_io_addr_t, uint8_t v, void* p) { static_cast<AvrBoard*>(p)->on_twcr(v); }
   static void twdr_write(avr_t* avr, avr_io_addr_t addr, uint8_t v, void*) { avr->data[addr] = v; }
   static uint8_t plain_read(avr_t* avr, avr_io_addr_t addr, void*) { return avr->data[addr]; }
@@ -102,6 +115,7 @@ struct AvrBoard::Hooks {
 
 AvrBoard::AvrBoard(const AvrSimOptions& options)
     : options_(options), sim_(std::make_unique<Sim>()), obs_(std::make_unique<Observers>()) {
+  check_avr_elf(options_.elf_path);
   elf_firmware_t fw;
   std::memset(&fw, 0, sizeof fw);
   // simavr's loader prints "Loaded N .text" on stdout, which carries our JSON events: send it to
@@ -128,15 +142,23 @@ AvrBoard::AvrBoard(const AvrSimOptions& options)
   fw.frequency = kClockHz;  // the board's crystal, whatever the ELF's .mmcu section says
   avr_load_firmware(avr, &fw);
   restore_stdout();
+  if (fw.mmcu[0] != '\0' && std::strcmp(fw.mmcu, "atmega2560") != 0) {
+    throw std::runtime_error("firmware '" + options_.elf_path + "' is built for " + fw.mmcu + ", not the atmega2560");
+  }
   avr->frequency = kClockHz;
   avr->sleep = no_sleep;
   sim_->avr = avr;
 
-  // USART0 bridge (SPEC §6: not simavr's uart_pty, whose 1.6 FIFO drops bytes).
-  sim_->uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+  sim_->mcu_reset = avr->reset;
+  avr->custom.data = this;
+  avr->reset = Hooks::reset;
+
+  // USART0: the receiver is the silicon's (uart_line.hpp); simavr's uart_pty part is not used.
+  sim_->rx_line = std::make_unique<UartRxLine>(avr, '0');
+  sim_->rx_line->set_tap([this](uint8_t b, uint64_t cycle) {
+    if (byte_tap_) byte_tap_(true, b, cycle);
+  });
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), Hooks::uart_out, this);
-  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON), Hooks::uart_xon, this);
-  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF), Hooks::uart_xoff, this);
   // simavr echoes input to stdout unless told otherwise; stdout carries our JSON events.
   uint32_t flags = 0;
   avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
@@ -206,22 +228,28 @@ void AvrBoard::emit(nlohmann::json event) {
 }
 
 void AvrBoard::receive_from_host(const uint8_t* data, size_t len) {
-  to_avr_.insert(to_avr_.end(), data, data + len);
   for (size_t i = 0; i < len; ++i) {
     // Frames are timed as they leave the host; a frame the UART delivers later was still "heard"
     // by the wire at this moment, which is what the 300 ms budget measures from.
     if (obs_->from_host.push(data[i])) last_host_frame_cycle_ = cycles();
   }
-  feed_uart();
+  sim_->rx_line->send(data, len);
 }
 
-void AvrBoard::feed_uart() {
-  // Raising the input IRQ synchronously raises XOFF when simavr's RX FIFO fills.
-  while (uart_xon_ && !to_avr_.empty()) {
-    const uint8_t b = to_avr_.front();
-    to_avr_.pop_front();
-    avr_raise_irq(sim_->uart_in, b);
+size_t AvrBoard::rx_backlog() const { return sim_->rx_line->backlog(); }
+uint64_t AvrBoard::rx_bytes_lost() const { return sim_->rx_line->lost_overrun(); }
+uint64_t AvrBoard::rx_bytes_ignored() const { return sim_->rx_line->lost_disabled(); }
+uint64_t AvrBoard::rx_bytes_delivered() const { return sim_->rx_line->delivered(); }
+void AvrBoard::set_byte_tap(std::function<void(bool, uint8_t, uint64_t)> tap) { byte_tap_ = std::move(tap); }
+uint8_t AvrBoard::data_byte(uint16_t address) const {
+  if (address > sim_->avr->ramend) {
+    throw std::out_of_range("data address " + std::to_string(address) + " is past RAMEND " + std::to_string(sim_->avr->ramend));
   }
+  return sim_->avr->data[address];
+}
+void AvrBoard::count_pc(uint32_t byte_address) {
+  probe_pc_ = byte_address;
+  pc_hits_ = 0;
 }
 
 size_t AvrBoard::take_for_host(uint8_t* out, size_t cap) {
@@ -240,8 +268,14 @@ bool AvrBoard::run_for(double sim_s) {
       const int state = avr_run(avr);
       if (state == cpu_Done || state == cpu_Crashed) {
         running_ = false;
-        emit({{"event", "crashed"}, {"state", state == cpu_Done ? "done" : "crashed"}, {"pc", avr->pc}});
+        note_reset(state == cpu_Done ? "halted" : "crash");
         return false;
+      }
+      if (avr->pc == probe_pc_) ++pc_hits_;
+      if (core_reset_) {
+        on_core_reset();
+      } else if (avr->pc == 0) {
+        note_reset("jump_to_0");  // at the reset vector, yet no reset ran: registers keep their values
       }
     }
     if (avr->cycle >= next_physics_cycle_) {
@@ -254,14 +288,44 @@ bool AvrBoard::run_for(double sim_s) {
       model_->step();
       next_physics_cycle_ += static_cast<uint64_t>(kPhysicsPeriodS * kClockHz);
       check_link_timeout();
+      const uint64_t lost = rx_bytes_lost();
+      if (lost != reported_rx_lost_ && avr->cycle - last_rx_lost_event_cycle_ >= kRxLostEventCycles) {
+        reported_rx_lost_ = lost;
+        last_rx_lost_event_cycle_ = avr->cycle;
+        emit({{"event", "rx_lost"}, {"count", lost}});
+      }
     }
-    feed_uart();
   }
   return running_;
 }
 
+void AvrBoard::note_reset(const char* cause) {
+  ++resets_;
+  seen_heartbeat_ = false;  // the uptime starts again; that is not a second reset
+  emit({{"event", "reset"}, {"cause", cause}, {"pc", sim_->avr->pc}});
+}
+
+// avr_reset cleared the I/O registers and cancelled every cycle timer: the peripherals the harness
+// models start again as the silicon's do, the ADXL345 (another chip) keeps its registers, and the
+// tri-stated coil pins leave the ULN2003A inputs low.
+void AvrBoard::on_core_reset() {
+  core_reset_ = false;
+  avr_t* avr = sim_->avr;
+  note_reset((avr->data[kMcusrAddress] & kWdrf) ? "watchdog" : "external");
+  sim_->rx_line->on_reset();
+  avr->data[kTwsrAddress] = kTwiNoState;
+  avr->data[kTwdrAddress] = 0xFF;
+  twi_phase_ = twi_pending_ = TwiPhase::Idle;
+  twi_expect_reg_ = false;
+  for (int j = 0; j < MegaModel::kJoints; ++j) {
+    if (joints_[j].pattern != 0) decode_joint(j, 0);
+    joints_[j].resync = joints_[j].phase >= 0;
+  }
+}
+
 void AvrBoard::on_uart_out(uint8_t byte) {
   to_host_.push_back(byte);
+  if (byte_tap_) byte_tap_(false, byte, cycles());
   if (obs_->from_firmware.push(byte)) on_firmware_frame();
 }
 
@@ -290,10 +354,7 @@ void AvrBoard::on_firmware_frame() {
       proto::Heartbeat hb{};
       if (!proto::decode_frame(f, hb)) break;
       // Uptime going backwards means the MCU restarted (watchdog, crash into the reset vector).
-      if (seen_heartbeat_ && hb.uptime_ms < last_uptime_ms_) {
-        ++resets_;
-        emit({{"event", "reset"}, {"uptime_ms", hb.uptime_ms}, {"previous_uptime_ms", last_uptime_ms_}});
-      }
+      if (seen_heartbeat_ && hb.uptime_ms < last_uptime_ms_) note_reset("uptime_went_back");
       seen_heartbeat_ = true;
       last_uptime_ms_ = hb.uptime_ms;
       if (hb.bad_frames != last_bad_frames_) {
@@ -376,6 +437,12 @@ void AvrBoard::decode_joint(int joint, uint8_t pattern) {
     } else if (d.phase < 0) {
       d.phase = phase;  // first energisation: the firmware's phase 0 is its position 0
       d.half_steps = phase;
+    } else if (d.resync) {
+      // The first pattern after a reset pulls the rotor to the nearest of its positions.
+      const int delta = ((phase - d.phase) % 8 + 8) % 8;
+      d.half_steps += delta <= 4 ? delta : delta - 8;
+      d.phase = phase;
+      d.resync = false;
     } else {
       const int delta = ((phase - d.phase) % 8 + 8) % 8;  // 1 forward, 7 backward, 0 re-energised
       if (delta == 1 || delta == 7) {

@@ -18,11 +18,16 @@
 //   estop {reason}  estop_cleared  fault {code, detail}  bad_frame {count}  rx_overrun {count}
 //   bad_sequence {joint, from, to}   a coil change that is not a half-step neighbour
 //   rate_exceeded {joint, half_steps_per_s}   steps faster than the configured limit
-//   reset {uptime_ms}             the HEARTBEAT uptime went backwards: the MCU restarted
-//   crashed {state}               simavr stopped the core
+//   reset {cause, pc}             the firmware stopped running its program: cause "watchdog" (the
+//       watchdog reset the chip: WDRF), "jump_to_0" (the program jumped to the reset vector without
+//       a reset, as a wild pointer or a smashed stack does), "uptime_went_back" (the HEARTBEAT
+//       uptime fell with no reset seen), or "crash" / "halted" (simavr stopped the core: a jump
+//       outside the program, or sleep with interrupts off). After crash and halted the core is
+//       stopped and run_for() returns false.
+//   rx_lost {count}               bytes the USART lost to overruns so far (the harness's count, at
+//       most one event per 100 ms of simulated time; the firmware's own is rx_overrun)
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <functional>
 #include <memory>
 #include <string>
@@ -59,8 +64,23 @@ class AvrBoard {
   AvrBoard(const AvrBoard&) = delete;
   AvrBoard& operator=(const AvrBoard&) = delete;
 
-  // Bytes from the host; they enter USART0 only while its receiver can take them (XON).
+  // Bytes from the host onto the RX wire, at the line rate (uart_line.hpp): one per 640 cycles into
+  // USART0's two-byte FIFO, where a byte the firmware does not read in time is lost (DOR0).
   void receive_from_host(const uint8_t* data, size_t len);
+  size_t rx_backlog() const;          // bytes not yet on the wire
+  uint64_t rx_bytes_lost() const;     // lost to overruns, as the silicon would
+  uint64_t rx_bytes_ignored() const;  // arrived while the receiver was disabled (before start-up)
+  uint64_t rx_bytes_delivered() const;
+  // Every byte as it reaches the firmware's receive FIFO (to_board) or leaves its UDR0 (!to_board),
+  // with the cycle it does: what a logic analyser on RX0/TX0 would log.
+  void set_byte_tap(std::function<void(bool to_board, uint8_t byte, uint64_t cycle)> tap);
+  // Counts the instructions fetched from `byte_address` (e.g. a function's entry): a profiler's
+  // view of how often the firmware runs it.
+  void count_pc(uint32_t byte_address);
+  uint64_t pc_hits() const { return pc_hits_; }
+  // A byte of the data space (registers r0..r31 at 0..31, I/O, SRAM) as a debugger would read it,
+  // without the side effects of a read by the CPU.
+  uint8_t data_byte(uint16_t address) const;  // throws std::out_of_range past RAMEND
   size_t take_for_host(uint8_t* out, size_t cap);  // bytes the firmware transmitted
   // Runs the AVR (and the physics) for `sim_s` of simulated time. False once the core stopped.
   bool run_for(double sim_s);
@@ -76,7 +96,7 @@ class AvrBoard {
   uint64_t rate_violations() const { return rate_violations_; }
   const IsrStats& isr_stats() const { return isr_; }
   uint64_t sessions() const { return sessions_; }
-  uint64_t resets() const { return resets_; }  // restarts seen in the HEARTBEAT uptime
+  uint64_t resets() const { return resets_; }  // reset events so far
   const MegaModel& model() const { return *model_; }
   const AvrSimOptions& options() const { return options_; }
 
@@ -90,6 +110,7 @@ class AvrBoard {
     int32_t half_steps = 0;
     uint64_t last_step_cycle = 0;
     bool stepped = false;
+    bool resync = false;  // after a reset the rotor snaps to the nearest phase of the next pattern
   };
 
   void emit(nlohmann::json event);
@@ -105,7 +126,8 @@ class AvrBoard {
   void decode_joint(int joint, uint8_t pattern);
   void on_firmware_frame();
   void check_link_timeout();
-  void feed_uart();
+  void on_core_reset();
+  void note_reset(const char* cause);
   uint8_t accel_register(uint8_t reg);
 
   AvrSimOptions options_;
@@ -115,9 +137,13 @@ class AvrBoard {
   std::function<void(const nlohmann::json&)> sink_;
   bool running_ = true;
 
-  std::deque<uint8_t> to_avr_;
   std::vector<uint8_t> to_host_;
-  bool uart_xon_ = true;
+  std::function<void(bool, uint8_t, uint64_t)> byte_tap_;
+  uint32_t probe_pc_ = UINT32_MAX;
+  uint64_t pc_hits_ = 0;
+  bool core_reset_ = false;  // avr_reset ran inside the last avr_run
+  uint64_t reported_rx_lost_ = 0;
+  uint64_t last_rx_lost_event_cycle_ = 0;
 
   JointDecoder joints_[MegaModel::kJoints];
   uint64_t bad_sequences_ = 0;

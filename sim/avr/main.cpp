@@ -22,9 +22,12 @@ using gaitlab::sim::AvrBoard;
 using gaitlab::sim::AvrSimOptions;
 namespace proto = gaitlab::proto;
 
-// Host I/O is checked once per simulated millisecond: a byte at 250000 baud takes 40 us, so the
-// firmware's 64-byte budget of simavr's RX FIFO is never the bottleneck.
+// Host I/O is checked once per simulated millisecond (25 byte times at 250000 baud); the bytes wait
+// on the simulated wire, which delivers them at the line rate.
 constexpr double kSliceS = 0.001;
+// What the wire may hold before the harness stops reading the pty: a serial port pushes back on its
+// writer (the pty's own buffer fills and write() blocks) rather than queueing without bound.
+constexpr size_t kMaxRxBacklog = 4096;
 
 int run_pty(const AvrSimOptions& options, const std::string& link_path, bool realtime) {
   AvrBoard board(options);
@@ -46,11 +49,14 @@ int run_pty(const AvrSimOptions& options, const std::string& link_path, bool rea
       const double ahead_s = (board.sim_time_s() - sim0) - (gaitlab::sim::wall_now_s() - wall0);
       timeout_ms = ahead_s > 0.0 ? std::min(static_cast<int>(ahead_s * 1000.0), 10) : 0;
     }
-    pollfd fds[2] = {{port.master_fd(), POLLIN, 0}, {signals.fd(), POLLIN, 0}};
+    const short want_host = board.rx_backlog() < kMaxRxBacklog ? POLLIN : 0;
+    pollfd fds[2] = {{port.master_fd(), want_host, 0}, {signals.fd(), POLLIN, 0}};
     poll(fds, 2, timeout_ms);
     if (fds[1].revents & POLLIN) exit_signal = signals.take();
     uint8_t buf[512];
-    for (size_t n; (fds[0].revents & POLLIN) && (n = port.read(buf, sizeof buf)) > 0;) board.receive_from_host(buf, n);
+    for (size_t n; (fds[0].revents & POLLIN) && board.rx_backlog() < kMaxRxBacklog && (n = port.read(buf, sizeof buf)) > 0;) {
+      board.receive_from_host(buf, n);
+    }
     if (realtime && (board.sim_time_s() - sim0) > (gaitlab::sim::wall_now_s() - wall0)) continue;
     if (!board.run_for(kSliceS)) break;  // crashed: the event says so; keep nothing running
     for (size_t n; (n = board.take_for_host(buf, sizeof buf)) > 0;) port.write(buf, n);
@@ -61,7 +67,10 @@ int run_pty(const AvrSimOptions& options, const std::string& link_path, bool rea
                              {"sim_time_s", board.sim_time_s()},
                              {"half_steps_decoded", board.half_steps_decoded()},
                              {"bad_sequences", board.bad_sequences()},
-                             {"rate_violations", board.rate_violations()}});
+                             {"rate_violations", board.rate_violations()},
+                             {"resets", board.resets()},
+                             {"rx_bytes_lost", board.rx_bytes_lost()},
+                             {"rx_bytes_ignored", board.rx_bytes_ignored()}});
   return board.running() ? 0 : 1;
 }
 
