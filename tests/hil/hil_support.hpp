@@ -71,7 +71,8 @@ struct InProcessHost {
         send(proto::Heartbeat{});
         next_heartbeat_s = board.sim_time_s() + 0.1;
       }
-      board.run_for(std::min(0.01, end - board.sim_time_s()));
+      // At least a microsecond: a slice that rounds to zero cycles would never reach `end`.
+      board.run_for(std::max(1e-6, std::min(0.01, end - board.sim_time_s())));
       drain();
     }
   }
