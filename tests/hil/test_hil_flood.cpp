@@ -168,10 +168,13 @@ TEST_CASE("the watchdog belongs to the board: a new session starts with 250 ms a
   host.send(command(0, 10));
   REQUIRE(host.run_until<proto::SensorSample>(2.0));
   REQUIRE(board.coils_energised());
+  // The watchdog counts from the last frame: speak once more, then nothing at all.
+  host.send(proto::Heartbeat{});
   const double silent_from = board.sim_time_s();
   while (board.coils_energised() && board.sim_time_s() - silent_from < 6.0) board.run_for(0.001);
   const double off_after_ms = (board.sim_time_s() - silent_from) * 1000.0;
   INFO("coils off " << off_after_ms << " ms after the new host fell silent");
   CHECK_FALSE(board.coils_energised());
+  CHECK(off_after_ms >= 240.0);
   CHECK(off_after_ms <= 300.0);
 }
