@@ -1,6 +1,7 @@
 // gaitlab-avr-sim: the real Mega firmware on a simulated ATmega2560, on a pty like gaitlab-emu.
 //   gaitlab-avr-sim --elf FILE --pty PATH [--seed S] [--fast] [--no-accel] [--max-step-rate HZ]
 //   gaitlab-avr-sim bench --elf FILE [--seconds S]
+//   gaitlab-avr-sim cycles --elf FILE          (firmware_cycles.hpp: CPU cycles per frame, max command rate)
 // Events go to stdout, one JSON object per line (avr_board.hpp lists them).
 #include <poll.h>
 
@@ -14,6 +15,7 @@
 
 #include "common/frame.hpp"
 #include "sim/avr/avr_board.hpp"
+#include "sim/avr/firmware_cycles.hpp"
 #include "sim/emu/pty_port.hpp"
 
 namespace {
@@ -154,11 +156,20 @@ int main(int argc, char** argv) {
   bench->add_option("--elf", bench_options.elf_path, "firmware ELF")->required();
   bench->add_option("--seconds", bench_seconds, "wall seconds to run")->check(CLI::PositiveNumber);
 
+  AvrSimOptions cycles_options;
+  CLI::App* cycles = app.add_subcommand(
+      "cycles", "measure the firmware's CPU cycles per command-and-sample and per HEARTBEAT, and its highest command rate");
+  cycles->add_option("--elf", cycles_options.elf_path, "firmware ELF")->required();
+
   CLI11_PARSE(app, argc, argv);
   options.accel_present = !no_accel;
 
   try {
     if (*bench) return run_bench(bench_options, bench_seconds);
+    if (*cycles) {
+      std::cout << gaitlab::sim::measure_firmware_cycles(cycles_options).dump() << '\n' << std::flush;
+      return 0;
+    }
     if (options.elf_path.empty() || pty_path.empty()) {
       std::cerr << "gaitlab-avr-sim: --elf FILE and --pty PATH are required (see --help)\n";
       return 2;
