@@ -265,7 +265,10 @@ bool AvrBoard::run_for(double sim_s) {
   while (running_ && avr->cycle < end) {
     const uint64_t stop = std::min(end, next_physics_cycle_);
     while (avr->cycle < stop) {
+      const avr_flashaddr_t pc = avr->pc;
+      const uint64_t cycle = avr->cycle;
       const int state = avr_run(avr);
+      if (pc_profile_ != nullptr && (pc >> 1) < pc_profile_->size()) (*pc_profile_)[pc >> 1] += avr->cycle - cycle;
       if (state == cpu_Done || state == cpu_Crashed) {
         running_ = false;
         note_reset(state == cpu_Done ? "halted" : "crash");

@@ -78,6 +78,8 @@ class AvrBoard {
   // view of how often the firmware runs it.
   void count_pc(uint32_t byte_address);
   uint64_t pc_hits() const { return pc_hits_; }
+  // While set, every instruction's cycles are added to (*profile)[pc / 2] (flash words); null stops.
+  void set_pc_profile(std::vector<uint64_t>* profile) { pc_profile_ = profile; }
   // A byte of the data space (registers r0..r31 at 0..31, I/O, SRAM) as a debugger would read it,
   // without the side effects of a read by the CPU.
   uint8_t data_byte(uint16_t address) const;  // throws std::out_of_range past RAMEND
@@ -141,6 +143,7 @@ class AvrBoard {
   std::function<void(bool, uint8_t, uint64_t)> byte_tap_;
   uint32_t probe_pc_ = UINT32_MAX;
   uint64_t pc_hits_ = 0;
+  std::vector<uint64_t>* pc_profile_ = nullptr;
   bool core_reset_ = false;  // avr_reset ran inside the last avr_run
   uint64_t reported_rx_lost_ = 0;
   uint64_t last_rx_lost_event_cycle_ = 0;

@@ -7,7 +7,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cxxabi.h>
+
+#include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <stdexcept>
@@ -73,10 +77,12 @@ void check_avr_elf(const std::string& path) {
   });
 }
 
-std::optional<uint32_t> elf_symbol_address(const std::string& path, const std::string& name) {
-  std::optional<uint32_t> found;
+namespace {
+
+// Every symbol of the ELF's symbol tables with its name, until `use` returns false.
+void for_each_symbol(const std::string& path, const std::function<bool(const char*, const GElf_Sym&)>& use) {
   with_elf(path, [&](Elf* elf, uint64_t) {
-    for (Elf_Scn* scn = elf_nextscn(elf, nullptr); scn != nullptr && !found; scn = elf_nextscn(elf, scn)) {
+    for (Elf_Scn* scn = elf_nextscn(elf, nullptr); scn != nullptr; scn = elf_nextscn(elf, scn)) {
       GElf_Shdr sh;
       if (gelf_getshdr(scn, &sh) == nullptr || sh.sh_type != SHT_SYMTAB || sh.sh_entsize == 0) continue;
       Elf_Data* data = elf_getdata(scn, nullptr);
@@ -85,14 +91,38 @@ std::optional<uint32_t> elf_symbol_address(const std::string& path, const std::s
         GElf_Sym sym;
         if (gelf_getsym(data, static_cast<int>(i), &sym) == nullptr) continue;
         const char* s = elf_strptr(elf, sh.sh_link, sym.st_name);
-        if (s != nullptr && name == s) {
-          found = static_cast<uint32_t>(sym.st_value);
-          break;
-        }
+        if (s != nullptr && !use(s, sym)) return;
       }
     }
   });
+}
+
+}  // namespace
+
+std::optional<uint32_t> elf_symbol_address(const std::string& path, const std::string& name) {
+  std::optional<uint32_t> found;
+  for_each_symbol(path, [&](const char* s, const GElf_Sym& sym) {
+    if (name == s) found = static_cast<uint32_t>(sym.st_value);
+    return !found;
+  });
   return found;
+}
+
+std::vector<ElfFunction> elf_functions(const std::string& path) {
+  std::vector<ElfFunction> out;
+  for_each_symbol(path, [&](const char* s, const GElf_Sym& sym) {
+    const int type = GELF_ST_TYPE(sym.st_info);
+    if ((type == STT_FUNC || type == STT_NOTYPE) && sym.st_size > 0) {
+      int status = 0;
+      char* demangled = abi::__cxa_demangle(s, nullptr, nullptr, &status);
+      out.push_back({status == 0 && demangled ? demangled : s, static_cast<uint32_t>(sym.st_value),
+                     static_cast<uint32_t>(sym.st_size)});
+      std::free(demangled);
+    }
+    return true;
+  });
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.address < b.address; });
+  return out;
 }
 
 }  // namespace gaitlab::sim

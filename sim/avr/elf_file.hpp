@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace gaitlab::sim {
 
@@ -14,5 +15,13 @@ void check_avr_elf(const std::string& path);
 
 // The flash byte address of a symbol (a function's entry), if the ELF has a symbol table with it.
 std::optional<uint32_t> elf_symbol_address(const std::string& path, const std::string& name);
+
+struct ElfFunction {
+  std::string name;  // demangled
+  uint32_t address;  // flash byte address
+  uint32_t size;     // bytes
+};
+// The ELF's functions (STT_FUNC symbols with a size, and sized STT_NOTYPE ones: libgcc's), by address.
+std::vector<ElfFunction> elf_functions(const std::string& path);
 
 }  // namespace gaitlab::sim

@@ -167,6 +167,37 @@ bool sustains(const AvrSimOptions& options, double rate_hz, int count, nlohmann:
          rig.board.resets() == 0;
 }
 
+// Cycles per flash function over `times` runs of `what`, per run.
+template <typename What>
+std::vector<double> function_cycles(Rig& rig, const std::vector<ElfFunction>& functions, int times, What what) {
+  std::vector<uint64_t> words(1 << 17);  // the ATmega2560's 128 Ki flash words
+  rig.board.set_pc_profile(&words);
+  for (int k = 0; k < times; ++k) what();
+  rig.board.set_pc_profile(nullptr);
+  std::vector<double> out;
+  for (const auto& f : functions) {
+    uint64_t sum = 0;
+    for (uint32_t w = f.address / 2; w < (f.address + f.size) / 2 && w < words.size(); ++w) sum += words[w];
+    out.push_back(static_cast<double>(sum) / times);
+  }
+  return out;
+}
+
+// The functions that took the most cycles more with the traffic than without it.
+nlohmann::json top_extra(const std::vector<ElfFunction>& functions, const std::vector<double>& busy,
+                         const std::vector<double>& idle) {
+  std::vector<std::pair<double, std::string>> extra;
+  for (size_t i = 0; i < functions.size(); ++i) {
+    if (busy[i] - idle[i] > 0.0) extra.emplace_back(busy[i] - idle[i], functions[i].name);
+  }
+  std::sort(extra.rbegin(), extra.rend());
+  nlohmann::json top = nlohmann::json::array();
+  for (size_t i = 0; i < extra.size() && i < 8; ++i) {
+    top.push_back({{"function", extra[i].second}, {"extra_cycles", static_cast<int64_t>(extra[i].first)}});
+  }
+  return top;
+}
+
 }  // namespace
 
 nlohmann::json measure_firmware_cycles(const AvrSimOptions& options) {
@@ -187,6 +218,15 @@ nlohmann::json measure_firmware_cycles(const AvrSimOptions& options) {
   const FrameCost cmd = frame_cost(rig, idle, window, [&] { rig.send(zero_command()); });
   const size_t samples = rig.count<proto::SensorSample>() - samples_before;
   const FrameCost hb = frame_cost(rig, idle, window, [&] { rig.send(proto::Heartbeat{}); });
+  // Where a command-and-sample cycle's cycles go: a PC profile of its windows against idle ones.
+  const auto functions = elf_functions(options.elf_path);
+  keep_alive(rig);
+  const auto busy_profile = function_cycles(rig, functions, 8, [&] {
+    rig.send(zero_command());
+    rig.run_cycles(window);
+  });
+  keep_alive(rig);
+  const auto idle_profile = function_cycles(rig, functions, 8, [&] { rig.run_cycles(window); });
   size_t sample_bytes = 0;
   for (const auto& f : rig.frames) {
     proto::SensorSample s{};
@@ -230,6 +270,7 @@ nlohmann::json measure_firmware_cycles(const AvrSimOptions& options) {
             {"work_cycles", cmd.work_cycles},
             {"latency_cycles_last_byte_in_to_first_byte_out", cmd.latency_cycles}}},
           {"heartbeat", {{"bytes", heartbeat_bytes}, {"work_cycles", hb.work_cycles}}},
+          {"command_and_sample_by_function", top_extra(functions, busy_profile, idle_profile)},
           {"max_command_rate_hz", static_cast<int>(lo)},
           {"at_max", at_lo},
           {"above_max", above},

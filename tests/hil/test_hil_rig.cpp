@@ -148,3 +148,26 @@ TEST_CASE("bytes at line rate to a program that keeps up all arrive, one per 640
   // 10 bits at 250000 baud on a 16 MHz clock: the line rate, not faster.
   CHECK(last - first == (stream.size() - 1) * 640);
 }
+
+TEST_CASE("gaitlab-avr-sim cycles prints the firmware's cycles per frame and the highest command rate it sustains") {
+  require_elf();
+  ChildProcess sim({bin("gaitlab-avr-sim"), "cycles", "--elf", kElf.string()});
+  REQUIRE(sim.wait_exit(120s) == 0);
+  INFO(sim.out() << sim.err());
+  const auto j = nlohmann::json::parse(sim.out());
+  const auto& cmd = j["command_and_sample"];
+  CHECK(cmd["samples_answered"] == cmd["of"]);
+  CHECK(cmd["work_cycles"].get<double>() > 1000.0);
+  CHECK(cmd["latency_cycles_last_byte_in_to_first_byte_out"].get<double>() > 0.0);
+  CHECK(j["heartbeat"]["work_cycles"].get<double>() > 0.0);
+  CHECK(j["idle_loop_iteration_cycles"].get<double>() > 0.0);
+  const double max_rate = j["max_command_rate_hz"].get<double>();
+  CHECK(max_rate > 50.0);
+  CHECK(max_rate <= j["line_rate_bounds_hz"]["commands_in"].get<double>());
+  // At the rate it reports every command was answered with nothing lost; just above, not.
+  CHECK(j["at_max"]["samples"] == 200);
+  CHECK(j["at_max"]["rx_bytes_lost"] == 0);
+  CHECK(j["at_max"]["resets"] == 0);
+  CHECK(j["above_max"]["samples"].get<int>() < 200);
+  REQUIRE(!j["command_and_sample_by_function"].empty());
+}
