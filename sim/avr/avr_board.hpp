@@ -35,6 +35,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/frame.hpp"
 #include "sim/mega/mega_model.hpp"
 
 namespace gaitlab::sim {
@@ -126,7 +127,7 @@ class AvrBoard {
   uint8_t twi_read();
   void twi_stop();
   void decode_joint(int joint, uint8_t pattern);
-  void on_firmware_frame();
+  void on_firmware_frame(const proto::Frame& frame);  // avr_board_observers.cpp
   void check_link_timeout();
   void on_core_reset();
   void note_reset(const char* cause);
