@@ -1,6 +1,7 @@
 // gaitlab-avr-sim: the real Mega firmware on a simulated ATmega2560, on a pty like gaitlab-emu.
 //   gaitlab-avr-sim --elf FILE --pty PATH [--seed S] [--fast] [--no-accel] [--max-step-rate HZ]
 //   gaitlab-avr-sim bench --elf FILE [--seconds S]
+//   gaitlab-avr-sim cycles --elf FILE          (firmware_cycles.hpp: CPU cycles per frame, max command rate)
 // Events go to stdout, one JSON object per line (avr_board.hpp lists them).
 #include <poll.h>
 
@@ -14,6 +15,7 @@
 
 #include "common/frame.hpp"
 #include "sim/avr/avr_board.hpp"
+#include "sim/avr/firmware_cycles.hpp"
 #include "sim/emu/pty_port.hpp"
 
 namespace {
@@ -22,9 +24,12 @@ using gaitlab::sim::AvrBoard;
 using gaitlab::sim::AvrSimOptions;
 namespace proto = gaitlab::proto;
 
-// Host I/O is checked once per simulated millisecond: a byte at 250000 baud takes 40 us, so the
-// firmware's 64-byte budget of simavr's RX FIFO is never the bottleneck.
+// Host I/O is checked once per simulated millisecond (25 byte times at 250000 baud); the bytes wait
+// on the simulated wire, which delivers them at the line rate.
 constexpr double kSliceS = 0.001;
+// What the wire may hold before the harness stops reading the pty: a serial port pushes back on its
+// writer (the pty's own buffer fills and write() blocks) rather than queueing without bound.
+constexpr size_t kMaxRxBacklog = 4096;
 
 int run_pty(const AvrSimOptions& options, const std::string& link_path, bool realtime) {
   AvrBoard board(options);
@@ -46,11 +51,14 @@ int run_pty(const AvrSimOptions& options, const std::string& link_path, bool rea
       const double ahead_s = (board.sim_time_s() - sim0) - (gaitlab::sim::wall_now_s() - wall0);
       timeout_ms = ahead_s > 0.0 ? std::min(static_cast<int>(ahead_s * 1000.0), 10) : 0;
     }
-    pollfd fds[2] = {{port.master_fd(), POLLIN, 0}, {signals.fd(), POLLIN, 0}};
+    const short want_host = board.rx_backlog() < kMaxRxBacklog ? POLLIN : 0;
+    pollfd fds[2] = {{port.master_fd(), want_host, 0}, {signals.fd(), POLLIN, 0}};
     poll(fds, 2, timeout_ms);
     if (fds[1].revents & POLLIN) exit_signal = signals.take();
     uint8_t buf[512];
-    for (size_t n; (fds[0].revents & POLLIN) && (n = port.read(buf, sizeof buf)) > 0;) board.receive_from_host(buf, n);
+    for (size_t n; (fds[0].revents & POLLIN) && board.rx_backlog() < kMaxRxBacklog && (n = port.read(buf, sizeof buf)) > 0;) {
+      board.receive_from_host(buf, n);
+    }
     if (realtime && (board.sim_time_s() - sim0) > (gaitlab::sim::wall_now_s() - wall0)) continue;
     if (!board.run_for(kSliceS)) break;  // crashed: the event says so; keep nothing running
     for (size_t n; (n = board.take_for_host(buf, sizeof buf)) > 0;) port.write(buf, n);
@@ -61,7 +69,10 @@ int run_pty(const AvrSimOptions& options, const std::string& link_path, bool rea
                              {"sim_time_s", board.sim_time_s()},
                              {"half_steps_decoded", board.half_steps_decoded()},
                              {"bad_sequences", board.bad_sequences()},
-                             {"rate_violations", board.rate_violations()}});
+                             {"rate_violations", board.rate_violations()},
+                             {"resets", board.resets()},
+                             {"rx_bytes_lost", board.rx_bytes_lost()},
+                             {"rx_bytes_ignored", board.rx_bytes_ignored()}});
   return board.running() ? 0 : 1;
 }
 
@@ -145,11 +156,20 @@ int main(int argc, char** argv) {
   bench->add_option("--elf", bench_options.elf_path, "firmware ELF")->required();
   bench->add_option("--seconds", bench_seconds, "wall seconds to run")->check(CLI::PositiveNumber);
 
+  AvrSimOptions cycles_options;
+  CLI::App* cycles = app.add_subcommand(
+      "cycles", "measure the firmware's CPU cycles per command-and-sample and per HEARTBEAT, and its highest command rate");
+  cycles->add_option("--elf", cycles_options.elf_path, "firmware ELF")->required();
+
   CLI11_PARSE(app, argc, argv);
   options.accel_present = !no_accel;
 
   try {
     if (*bench) return run_bench(bench_options, bench_seconds);
+    if (*cycles) {
+      std::cout << gaitlab::sim::measure_firmware_cycles(cycles_options).dump() << '\n' << std::flush;
+      return 0;
+    }
     if (options.elf_path.empty() || pty_path.empty()) {
       std::cerr << "gaitlab-avr-sim: --elf FILE and --pty PATH are required (see --help)\n";
       return 2;
