@@ -10,8 +10,9 @@ namespace gaitlab::host {
 
 class RttEstimator {
  public:
-  // One measured round trip. Samples from retransmitted requests are measured from the first copy,
-  // which overestimates after a loss (harmless: a longer wait) but still learns a latency step.
+  // One measured round trip. Only unambiguous ones (Karn): an answer to a request sent more than
+  // once may answer any copy, and timing it from the first feeds each wait back into the next
+  // estimate, which on a lossy link grows without bound.
   void add(double rtt_ms) {
     if (!(rtt_ms >= 0.0)) return;
     if (samples_ == 0) {

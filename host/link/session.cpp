@@ -65,14 +65,14 @@ std::unique_ptr<Session> Session::open(std::unique_ptr<Transport> transport,
                                        const SessionOptions& options) {
   std::unique_ptr<Session> s(new Session(std::move(transport), nullptr, options));
   s->start_reader();
-  s->handshake();
+  s->handshake(true);
   return s;
 }
 
 std::unique_ptr<Session> Session::open(TransportFactory factory, const SessionOptions& options) {
   std::unique_ptr<Session> s(new Session(nullptr, std::move(factory), options));
   s->start_reader();
-  s->handshake();
+  s->handshake(true);
   return s;
 }
 
@@ -351,7 +351,7 @@ std::string Session::hello_refusal(const proto::Nack& nack) const {
   }
 }
 
-void Session::handshake() {
+void Session::handshake(bool fresh_port) {
   const Clock::time_point t0 = Clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   session_up_ = false;
@@ -360,8 +360,9 @@ void Session::handshake() {
   // Opening a Mega's USB port resets it; its first HEARTBEAT says the bootloader is done. A board
   // that never sends one still gets its HELLOs below.
   const uint64_t heartbeats_before = heartbeats_rx_;
-  cv_.wait_until(lock, t0 + options_.first_heartbeat_wait,
-                 [&] { return heartbeats_rx_ > heartbeats_before || port_gone_; });
+  if (fresh_port)
+    cv_.wait_until(lock, t0 + options_.first_heartbeat_wait,
+                   [&] { return heartbeats_rx_ > heartbeats_before || port_gone_; });
   pending_ = Pending{};
   pending_.active = true;
   pending_.type = proto::MsgType::Hello;
@@ -485,7 +486,7 @@ void Session::reconnect(const std::string& why) {
     start_reader();
   }
   try {
-    handshake();
+    handshake(gone);
   } catch (const LinkError& e) {
     throw LinkError(std::string(e.what()) + " (re-handshaking after: " + why + ")");
   }

@@ -151,7 +151,9 @@ class Session final : public Robot {
   // Under mutex_: why the board has no session, told apart by its uptime and faults.
   std::string no_session_reason(const std::string& what) const;
 
-  void handshake();
+  // `fresh_port`: the port was just opened (a Mega resets then), so wait for its first heartbeat
+  // before the HELLO; on a live port a re-handshake starts at once, heartbeats never pausing.
+  void handshake(bool fresh_port);
   proto::Hello make_hello();
   std::string hello_refusal(const proto::Nack& nack) const;
   void reconnect(const std::string& why);
@@ -221,6 +223,9 @@ class Session final : public Robot {
   Clock::time_point last_board_heartbeat_{};
   Clock::time_point session_start_{};
   RttEstimator rtt_;
+  // Karn: the wait that got a re-sent request its answer is where the next request starts, until
+  // an answer to a single copy gives the estimator a clean sample.
+  std::chrono::milliseconds backed_off_{0};
   uint64_t heartbeats_rx_ = 0;
   uint64_t heartbeats_tx_ = 0;
   uint64_t faults_ = 0;

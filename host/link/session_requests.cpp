@@ -28,7 +28,9 @@ std::string seq_text(const std::vector<uint8_t>& seqs) {
 
 }  // namespace
 
-milliseconds Session::first_wait() const { return rtt_.timeout(options_.retransmit_timeout); }
+milliseconds Session::first_wait() const {
+  return std::max(rtt_.timeout(options_.retransmit_timeout), backed_off_);
+}
 
 std::string Session::answer_text(const Pending& p) {
   if (p.ack) return std::string("an ACK (status ") + proto::status_name(p.ack->status) + ")";
@@ -77,14 +79,18 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
     }
     if (why.empty()) {
       std::unique_lock<std::mutex> lock(mutex_);
-      const milliseconds wait = backoff_wait(attempt, first_wait(), options_.command_timeout) + extra;
-      if (wait_answer(lock, Clock::now() + wait, true)) {
+      const milliseconds copy_wait = backoff_wait(attempt, first_wait(), options_.command_timeout);
+      if (wait_answer(lock, Clock::now() + copy_wait + extra, true)) {
         pending_.active = false;
         const Pending got = pending_;
         if (!got.nack || got.nack->status != proto::Status::NoSession) {
           const double elapsed_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_first).count();
-          // Measured from the first copy: after a loss it overestimates, which only waits longer.
-          if (!rehandshaken) rtt_.add(std::max(0.0, elapsed_ms - double(extra.count())));
+          if (got.copies == 1 && !rehandshaken) {
+            rtt_.add(std::max(0.0, elapsed_ms - double(extra.count())));
+            backed_off_ = milliseconds(0);
+          } else if (got.copies > 1) {
+            backed_off_ = copy_wait;
+          }
           if (got.sample) last_rtt_ms_ = elapsed_ms;
           return got;
         }

@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
+#include <random>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <thread>
@@ -151,6 +153,19 @@ proto::JointCommand move_to(int16_t a, int16_t b, uint16_t duration_ms = 0) {
   return cmd;
 }
 
+// Copies go out 50 ms after the first: a lost frame costs little, a slow move gets copies.
+SessionOptions eager_options() {
+  SessionOptions o = quick_options();
+  o.retransmit_timeout = 50ms;
+  return o;
+}
+
+proto::JointCommand move_by(int16_t a, int16_t b) {
+  proto::JointCommand cmd = move_to(a, b);
+  cmd.mode = proto::CommandMode::RelativeSteps;
+  return cmd;
+}
+
 }  // namespace
 
 TEST_CASE("the real node core handshakes and answers a command with its sample", "[link][node]") {
@@ -271,9 +286,7 @@ TEST_CASE("five host heartbeats lost in a row do not trip the node's 250 ms watc
 TEST_CASE("a copy that comes during a slow move is answered busy and the move's sample is taken",
           "[link][node][retransmit]") {
   NodeBench bench;
-  SessionOptions o = quick_options();
-  o.retransmit_timeout = 50ms;
-  auto session = bench.open(o);
+  auto session = bench.open(eager_options());
   bench.hal->slow_move_ms = 300;  // longer than the first waits: copies go out during the move
   CHECK(session->command(move_to(70, 80)).positions == std::vector<int16_t>{70, 80});
   CHECK(session->stats().retransmits >= 1);
@@ -285,11 +298,7 @@ TEST_CASE("a relative move whose sample is lost runs once on the real node", "[l
   NodeBench bench;
   auto session = bench.open(quick_options());
   bench.faults->drop_to_host(gaitlab::test::lose_first(proto::MsgType::SensorSample, 1));
-  proto::JointCommand nudge{};
-  nudge.mode = proto::CommandMode::RelativeSteps;
-  nudge.count = 2;
-  nudge.targets[0] = 10;
-  nudge.targets[1] = -10;
+  const proto::JointCommand nudge = move_by(10, -10);
   CHECK(session->command(nudge).positions == std::vector<int16_t>{10, -10});
   CHECK(bench.faults->dropped_to_host == 1);
   CHECK(session->stats().retransmits >= 1);
@@ -297,4 +306,26 @@ TEST_CASE("a relative move whose sample is lost runs once on the real node", "[l
   // A new command is not a copy: it moves.
   CHECK(session->command(nudge).positions == std::vector<int16_t>{20, -20});
   CHECK(bench.hal->moves == 2);
+}
+
+TEST_CASE("100 relative moves over a link losing 1 % of its bytes each way all run exactly once",
+          "[link][node][retransmit]") {
+  NodeBench bench;
+  auto session = bench.open(eager_options());
+  // A frame is lost when any of its bytes is: 1 - 0.99^(wire length), about 1 in 5 here. Seeded,
+  // so the losses are the same each run even if which frame meets which draw is not.
+  std::mt19937 rng(20261215u);
+  const auto lossy = [&](const proto::Frame& f) {
+    const double wire_len = f.header.len + proto::kHeaderSize + proto::kCrcSize + 2;
+    return std::uniform_real_distribution<double>(0.0, 1.0)(rng) < 1.0 - std::pow(0.99, wire_len);
+  };
+  bench.faults->drop_to_board(lossy);
+  bench.faults->drop_to_host(lossy);
+  const proto::JointCommand nudge = move_by(1, -1);
+  std::vector<int16_t> last;
+  for (int i = 0; i < 100; ++i) last = session->command(nudge).positions;
+  CHECK(last == std::vector<int16_t>{100, -100});
+  CHECK(bench.hal->moves == 100);
+  CHECK(bench.faults->dropped_to_board + bench.faults->dropped_to_host >= 20);
+  CHECK(session->stats().retransmits >= 10);
 }

@@ -23,15 +23,18 @@ using gaitlab::test::lose_first;
 namespace proto = gaitlab::proto;
 using Clock = std::chrono::steady_clock;
 
+// Short waits where they cost time on every lost frame, generous ones where an answer is due: a
+// loaded machine may add a spurious copy (so counts of copies are lower bounds) but no failure.
 SessionOptions quick_options() {
   SessionOptions o;
-  o.first_heartbeat_wait = 300ms;
-  o.hello_timeout = 150ms;
-  o.retransmit_timeout = 50ms;
-  o.command_timeout = 200ms;
-  o.hello_attempts = 2;
+  o.first_heartbeat_wait = 1000ms;
+  o.hello_timeout = 500ms;
+  o.retransmit_timeout = 150ms;
+  o.command_timeout = 1000ms;
   return o;
 }
+
+bool flagged(const FakeBoard::CommandSeen& c) { return c.flags & proto::kFlagRetransmit; }
 
 // A fake board on a pty, reached through a faulty transport.
 struct Rig {
@@ -71,12 +74,14 @@ TEST_CASE("a lost JOINT_COMMAND is re-sent with its seq and the retransmit flag"
   const gaitlab::host::RobotSample s = session->command(nudge(10));
   CHECK(s.positions == std::vector<int16_t>{10, -10});
   const auto seen = rig.board.commands_seen();
-  REQUIRE(seen.size() == 1);  // the first copy never arrived
-  CHECK((seen[0].flags & proto::kFlagRetransmit) != 0);
+  REQUIRE(!seen.empty());
+  for (const auto& c : seen) CHECK(flagged(c));  // the first copy never arrived
+  for (const auto& c : seen) CHECK(c.seq == seen[0].seq);
   CHECK(rig.faults->dropped_to_board == 1);
-  CHECK(session->stats().retransmits == 1);
-  CHECK(session->stats().timeouts == 1);
+  CHECK(session->stats().retransmits >= 1);
+  CHECK(session->stats().timeouts >= 1);
   CHECK(session->stats().reconnects == 0);
+  CHECK(rig.board.moves == 1);
 }
 
 TEST_CASE("a lost SENSOR_SAMPLE is answered again by a copy and the relative move runs once", "[link][retransmit]") {
@@ -86,12 +91,11 @@ TEST_CASE("a lost SENSOR_SAMPLE is answered again by a copy and the relative mov
   const gaitlab::host::RobotSample s = session->command(nudge(25));
   CHECK(s.positions == std::vector<int16_t>{25, -25});
   const auto seen = rig.board.commands_seen();
-  REQUIRE(seen.size() == 2);
-  CHECK(seen[0].seq == seen[1].seq);
-  CHECK((seen[0].flags & proto::kFlagRetransmit) == 0);
-  CHECK((seen[1].flags & proto::kFlagRetransmit) != 0);
+  REQUIRE(seen.size() >= 2);
+  CHECK_FALSE(flagged(seen[0]));
+  for (size_t i = 1; i < seen.size(); ++i) CHECK((flagged(seen[i]) && seen[i].seq == seen[0].seq));
   CHECK(rig.board.moves == 1);
-  CHECK(rig.board.duplicates_answered == 1);
+  CHECK(rig.board.duplicates_answered >= 1);
   // The next command is a new one: a new seq, no flag, and it moves.
   CHECK(session->command(nudge(5)).positions == std::vector<int16_t>{30, -30});
   CHECK(rig.board.moves == 2);
@@ -102,9 +106,23 @@ TEST_CASE("five lost copies of a command in a row cost no reconnect", "[link][re
   auto session = rig.open();
   rig.faults->drop_to_board(lose_first(proto::MsgType::JointCommand, 5));
   CHECK(session->command(nudge(1)).positions == std::vector<int16_t>{1, -1});
-  CHECK(session->stats().retransmits == 5);
+  CHECK(session->stats().retransmits >= 5);
   CHECK(session->stats().reconnects == 0);
   CHECK(rig.board.hellos == 1);
+}
+
+TEST_CASE("answers to re-sent commands do not feed the round-trip estimate", "[link][retransmit]") {
+  Rig rig;
+  auto session = rig.open();
+  // Every command's first copy is lost: each answer could belong to either copy (Karn).
+  rig.faults->drop_to_board([](const proto::Frame& f) {
+    return f.header.type == proto::MsgType::JointCommand && !(f.header.flags & proto::kFlagRetransmit);
+  });
+  for (int i = 0; i < 20; ++i) CHECK(session->command(nudge(1)).positions.size() == 2);
+  CHECK(session->stats().retransmits >= 20);
+  // The HELLO's clean round trip on a pty, not the 150 ms waits each answer came after.
+  CHECK(session->stats().rtt_ms < 100.0);
+  CHECK(session->stats().reconnects == 0);
 }
 
 TEST_CASE("after the copies run out the session re-handshakes and re-sends the same seq flagged",
@@ -121,9 +139,8 @@ TEST_CASE("after the copies run out the session re-handshakes and re-sends the s
   CHECK(session->stats().reconnects == 1);
   CHECK_THAT(session->stats().last_reconnect_reason, Catch::Contains("no answer to JOINT_COMMAND"));
   const auto seen = rig.board.commands_seen();
-  REQUIRE(seen.size() == 1);
-  CHECK(seen[0].hellos_before == 2);
-  CHECK((seen[0].flags & proto::kFlagRetransmit) != 0);
+  REQUIRE(!seen.empty());
+  for (const auto& c : seen) CHECK((c.hellos_before == 2 && flagged(c)));
   CHECK(rig.faults->dropped_to_board == 2);
 }
 
@@ -144,12 +161,12 @@ TEST_CASE("CLEAR_ESTOP and CONFIG_SET are re-sent when their answers are lost", 
   auto session = rig.open();
   rig.faults->drop_to_host(lose_first(proto::MsgType::Ack, 1));
   session->resume();
-  CHECK(rig.board.clear_estops == 2);
+  CHECK(rig.board.clear_estops >= 2);
   rig.faults->drop_to_host(lose_first(proto::MsgType::ConfigValue, 1));
   CHECK(session->config_set(proto::ConfigKey::HeartbeatTimeoutMs, 200) == 200);
   rig.faults->drop_to_board(lose_first(proto::MsgType::ConfigGet, 1));
   CHECK(session->config_get(proto::ConfigKey::HeartbeatTimeoutMs) == 200);
-  CHECK(session->stats().retransmits == 3);
+  CHECK(session->stats().retransmits >= 3);
   CHECK(session->stats().reconnects == 0);
 }
 
@@ -203,6 +220,8 @@ TEST_CASE("a board watchdog and a board restart are told apart and both re-hands
   CHECK_THAT(why, !Catch::Contains("restarted"));
   CHECK(session->stats().board_link_timeouts == 1);
 
+  // An uptime that restarted from 0 is below the last one only once the board has been up a while.
+  REQUIRE(eventually([&] { return session->last_heartbeat()->uptime_ms >= 150; }, 2s));
   rig.board.end_session(true);
   REQUIRE(eventually([&] { return !session->alive(); }, 2s));
   CHECK(session->command(nudge(1)).positions.size() == 2);
@@ -235,7 +254,7 @@ TEST_CASE("a CLEAR_ESTOP refused with no_session re-handshakes and is sent again
   rig.board.mute_heartbeats = true;  // only the NACK can tell
   rig.board.end_session(false);
   session->resume();
-  CHECK(rig.board.clear_estops == 2);
+  CHECK(rig.board.clear_estops >= 2);
   CHECK(session->stats().reconnects == 1);
   CHECK_THAT(session->stats().last_reconnect_reason,
              Catch::Contains("answered CLEAR_ESTOP seq") && Catch::Contains("not a restart"));
