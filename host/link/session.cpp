@@ -356,6 +356,7 @@ void Session::handshake(bool fresh_port) {
   std::unique_lock<std::mutex> lock(mutex_);
   session_up_ = false;
   dead_ = false;
+  refused_ = false;
   stale_capabilities_ = 0;
   // Opening a Mega's USB port resets it; its first HEARTBEAT says the bootloader is done. A board
   // that never sends one still gets its HELLOs below.
@@ -416,11 +417,13 @@ void Session::handshake(bool fresh_port) {
       ++timeouts_;
       continue;
     }
+    // The board answered, and no retry changes its answer.
+    refused_ = pending_.nack || !pending_.caps;
     if (pending_.nack) fail(hello_refusal(*pending_.nack));
     if (!pending_.caps) fail(name_ + ": board answered HELLO with " + answer_text(pending_) + ", not CAPABILITIES");
     const proto::Capabilities caps = *pending_.caps;
-    if (caps.protocol_version != proto::kProtocolVersion || caps.schema_hash != proto::kSchemaHash)
-      fail(name_ + ": " + mismatch_text(caps.protocol_version, caps.schema_hash));
+    refused_ = caps.protocol_version != proto::kProtocolVersion || caps.schema_hash != proto::kSchemaHash;
+    if (refused_) fail(name_ + ": " + mismatch_text(caps.protocol_version, caps.schema_hash));
     rtt_.add(ms_between(pending_.hello_sent, Clock::now()));
     // A reset cause that changed says the board restarted even when no heartbeat showed it.
     if (had_caps && previous_reset_cause != caps.reset_cause && !restart_seen_) {

@@ -215,6 +215,7 @@ class Session final : public Robot {
   bool handshaking_ = false;  // a HELLO went out: heartbeats flow, so its session survives the wait
   bool dead_ = false;
   bool port_gone_ = false;
+  bool refused_ = false;  // the last handshake was answered with a refusal (in use, secret, version)
   std::string dead_reason_;
   // Since the session started: what no_session_reason() tells a restart from a watchdog by.
   bool restart_seen_ = false;

@@ -111,9 +111,20 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
       }
       pending_.active = false;
     }
-    if (reconnects_left == 0) throw LinkError(named(why));
-    --reconnects_left;
-    reconnect(why);
+    for (;;) {
+      if (reconnects_left == 0) throw LinkError(named(why));
+      --reconnects_left;
+      try {
+        reconnect(why);
+        break;
+      } catch (const LinkError& e) {
+        // A refusal is final; a port that is still away (an unplug longer than one re-open
+        // deadline) or a board still silent gets the next try.
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (refused_ || (port_gone_ && !factory_)) throw;
+        why = e.what();
+      }
+    }
     rehandshaken = true;
     armed = false;
     attempt = 0;

@@ -326,3 +326,29 @@ TEST_CASE("host heartbeats go out at least every 40 ms, so the board's watchdog 
   CHECK(rig.board.host_heartbeats - before >= 10);
   CHECK(rig.board.longest_host_gap_ms < 200);
 }
+
+TEST_CASE("a port away longer than one re-open deadline is re-opened on the next try", "[link][session]") {
+  auto first = std::make_unique<Rig>();
+  gaitlab::test::RawPty second_pty;
+  std::unique_ptr<FakeBoard> second_board;
+  const SessionOptions o = quick_options();
+  Clock::time_point back_at = Clock::time_point::max();
+  int opens = 0;
+  auto session = Session::open(
+      [&]() -> std::unique_ptr<gaitlab::host::Transport> {
+        ++opens;
+        if (opens == 1) return gaitlab::host::open_transport(first->pty.name);
+        if (Clock::now() < back_at) throw LinkError("cannot open serial port: no such port");
+        return gaitlab::host::open_transport(second_pty.name);
+      },
+      o);
+  CHECK(session->command(nudge(1)).positions.size() == 2);
+  // Unplugged for 1.5 re-open deadlines: the first re-open gives up, the second finds the port.
+  back_at = Clock::now() + o.first_heartbeat_wait * 3 / 2;
+  second_board = std::make_unique<FakeBoard>(second_pty.master, false, BoardScript{});
+  first.reset();
+  CHECK(session->command(nudge(1)).positions.size() == 2);
+  CHECK(session->stats().reconnects == 1);
+  CHECK_THAT(session->stats().last_reconnect_reason, Catch::Contains("re-opening failed"));
+  CHECK(second_board->hellos == 1);
+}
