@@ -43,8 +43,11 @@ struct SessionOptions {
   std::chrono::milliseconds heartbeat_period{kHostHeartbeatPeriod};
   int hello_attempts = 3;
   // Re-sends of one request (JOINT_COMMAND with its seq and kFlagRetransmit; CLEAR_ESTOP and
-  // CONFIG_* as they are idempotent) before the link counts as dead.
-  int retransmits = 5;
+  // CONFIG_* as they are idempotent) before the link counts as dead. At 1 % byte loss a Mega's
+  // command (25 bytes) or its sample (40) is lost 48 % of the time: 5 re-sends leave 1 command in
+  // 80 to a re-handshake, 10 leave 1 in 3000. A dead link costs nothing extra: the board's
+  // silence ends the wait first.
+  int retransmits = 10;
   // Re-handshake (and re-open the port) when the link dies, then keep re-sending the request.
   bool reconnect = true;
   std::string secret;      // shared secret answering the board's HEARTBEAT challenge; empty: none

@@ -7,9 +7,10 @@ namespace {
 using std::chrono::milliseconds;
 
 constexpr uint8_t kEstopReasonHost = 0;
-// A request survives this many re-handshakes (a watchdog, a restart, a re-opened port) before its
-// error is final: a second failure right after a recovery is not a passing fault.
-constexpr int kReconnectsPerRequest = 2;
+// A request survives this many re-handshakes (a watchdog, a restart, a re-opened port, or copies
+// that ran out) before its error is final. At 1 % byte loss each fails with p = 20 % (three
+// HELLO/CAPABILITIES exchanges, 58 % lost each for a 6-joint Mega); three in a row, 0.8 %.
+constexpr int kReconnectsPerRequest = 3;
 
 RobotSample to_robot_sample(const proto::SensorSample& s, uint16_t fallback_lsb_per_g) {
   RobotSample out;
