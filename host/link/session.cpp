@@ -15,8 +15,12 @@ using std::chrono::milliseconds;
 
 // The reader's longest poll slice: bounds how fast the reader stops and how stale liveness is.
 constexpr milliseconds kReadSlice{10};
-// The board is declared dead after this many of its own heartbeat timeouts without a heartbeat.
+// The board is declared dead after this many of its own heartbeat timeouts without a heartbeat,
+// and never sooner than kMinSilence: it heartbeats every 100 ms, and with a 50 ms watchdog 3
+// timeouts would be one lost heartbeat. At 1 % byte loss 10 in a row go missing once in ~160 h.
+// (The host's verdict only decides when to re-handshake; the board's own watchdog stops motors.)
 constexpr int kSilentTimeouts = 3;
+constexpr milliseconds kMinSilence{1000};
 
 std::string hex32(uint32_t v) {
   char buf[16];
@@ -130,7 +134,8 @@ void Session::reader_loop() {
         rx_totals_ = rx_.counters();
         beating = handshaking_ || (session_up_ && !dead_);
         if (session_up_ && !dead_) {
-          const milliseconds silent_limit{kSilentTimeouts * int(caps_.heartbeat_timeout_ms)};
+          const milliseconds silent_limit =
+              std::max(kMinSilence, milliseconds(kSilentTimeouts * int(caps_.heartbeat_timeout_ms)));
           if (caps_.heartbeat_timeout_ms != 0 && now - last_board_heartbeat_ > silent_limit)
             mark_dead("no HEARTBEAT from the board for " + std::to_string(silent_limit.count()) + " ms");
         }
@@ -495,17 +500,6 @@ void Session::reconnect(const std::string& why) {
   }
   std::lock_guard<std::mutex> lock(mutex_);
   ++reconnects_;
-}
-
-void Session::ensure_alive() {
-  std::string why;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!dead_) return;
-    why = dead_reason_;
-  }
-  if (!options_.reconnect) throw LinkError(named("link is dead: " + why));
-  reconnect(why);
 }
 
 // --- state ---------------------------------------------------------------------------------------

@@ -160,8 +160,6 @@ class Session final : public Robot {
   proto::Hello make_hello();
   std::string hello_refusal(const proto::Nack& nack) const;
   void reconnect(const std::string& why);
-  // Re-handshakes first when the link died and reconnecting is allowed; throws LinkError otherwise.
-  void ensure_alive();
   // Prefixes `why` with the port unless it names it already.
   std::string named(const std::string& why) const;
   // Encodes one frame with the given seq and header flags into out; returns its length (0: too big).

@@ -45,7 +45,6 @@ std::string Session::answer_text(const Pending& p) {
 Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, Resend resend,
                                    milliseconds extra, proto::ConfigKey config_key,
                                    std::optional<int32_t> set_value) {
-  ensure_alive();
   Pending request;
   request.active = true;
   request.type = type;
@@ -60,23 +59,30 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
   int attempt = 0;  // copies sent since the last handshake, less one
   for (;;) {
     std::string why;
-    try {
-      const bool again = seq.has_value();
-      const bool same = again && resend == Resend::SameSeq;
-      (void)send_with(encode, same ? seq : std::nullopt, same ? proto::kFlagRetransmit : 0,
-                      [&](uint8_t s) {
-                        if (!armed) pending_ = request;
-                        armed = true;
-                        if (!pending_.has_seq(s)) pending_.seqs.push_back(s);
-                        ++pending_.copies;
-                        if (again) ++retransmits_;
-                        if (!seq) seq = s;
-                      });
-    } catch (const LinkError& e) {
-      // The write failed: the port is gone, and only re-opening it can help.
+    {
+      // A link that died since the last request is recovered below, within this one's budget.
       std::lock_guard<std::mutex> lock(mutex_);
-      port_gone_ = dead_ = true;
-      dead_reason_ = why = e.what();
+      if (dead_) why = dead_reason_;
+    }
+    if (why.empty()) {
+      try {
+        const bool again = seq.has_value();
+        const bool same = again && resend == Resend::SameSeq;
+        (void)send_with(encode, same ? seq : std::nullopt, same ? proto::kFlagRetransmit : 0,
+                        [&](uint8_t s) {
+                          if (!armed) pending_ = request;
+                          armed = true;
+                          if (!pending_.has_seq(s)) pending_.seqs.push_back(s);
+                          ++pending_.copies;
+                          if (again) ++retransmits_;
+                          if (!seq) seq = s;
+                        });
+      } catch (const LinkError& e) {
+        // The write failed: the port is gone, and only re-opening it can help.
+        std::lock_guard<std::mutex> lock(mutex_);
+        port_gone_ = dead_ = true;
+        dead_reason_ = why = e.what();
+      }
     }
     if (why.empty()) {
       std::unique_lock<std::mutex> lock(mutex_);

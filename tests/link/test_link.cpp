@@ -318,7 +318,7 @@ TEST_CASE("a TCP connection refused names the address", "[link][tcp]") {
                     Catch::Contains("127.0.0.1:" + std::to_string(port)));
 }
 
-TEST_CASE("a board silent for 3 heartbeat timeouts is dead and the next command re-handshakes",
+TEST_CASE("a board silent for 3 heartbeat timeouts (1 s at least) is dead and the next command re-handshakes",
           "[link][session]") {
   Pty pty;
   BoardScript script;
@@ -329,7 +329,7 @@ TEST_CASE("a board silent for 3 heartbeat timeouts is dead and the next command 
   board.mute_heartbeats = true;
   const auto t0 = Clock::now();
   REQUIRE(eventually([&] { return !session->alive(); }, 2s));
-  CHECK(Clock::now() - t0 >= 200ms);  // 3 x 100 ms, less the age of the last heartbeat
+  CHECK(Clock::now() - t0 >= 900ms);  // 1 s (more than 3 x 100 ms), less the last heartbeat's age
   board.mute_heartbeats = false;
   CHECK(session->command(three_joint_command()).positions.size() == 3);
   CHECK(session->stats().reconnects == 1);

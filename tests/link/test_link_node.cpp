@@ -233,6 +233,10 @@ TEST_CASE("a node that restarts mid-session gets a new handshake and the command
   NodeBench bench;
   auto session = Session::open(gaitlab::host::open_transport(bench.name), quick_options());
   (void)session->command(move_to(30, 30));
+  // A restart shows as an uptime below the last one once the node has been up a while.
+  const auto deadline = Clock::now() + 2s;
+  while (session->last_heartbeat()->uptime_ms < 150 && Clock::now() < deadline)
+    std::this_thread::sleep_for(5ms);
   bench.restart();
   const gaitlab::host::RobotSample s = session->command(move_to(60, -60));
   CHECK(s.positions == std::vector<int16_t>{60, -60});
