@@ -225,8 +225,8 @@ class Session final : public Robot {
   Clock::time_point last_board_heartbeat_{};
   Clock::time_point session_start_{};
   RttEstimator rtt_;
-  // Karn: the wait that got a re-sent request its answer is where the next request starts, until
-  // an answer to a single copy gives the estimator a clean sample.
+  // Karn: a re-sent request's answer is no sample, but bounds the round trip; the next request's
+  // first wait starts there until an answer to a single copy gives the estimator a clean sample.
   std::chrono::milliseconds backed_off_{0};
   uint64_t heartbeats_rx_ = 0;
   uint64_t heartbeats_tx_ = 0;

@@ -96,7 +96,10 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
             rtt_.add(std::max(0.0, elapsed_ms - double(extra.count())));
             backed_off_ = milliseconds(0);
           } else if (got.copies > 1) {
-            backed_off_ = copy_wait;
+            // The round trip was at most the time since the first copy: start the next request
+            // there (a link that got slower), but no higher (a link that merely lost a frame).
+            const auto since_first = milliseconds(static_cast<long long>(elapsed_ms - double(extra.count())));
+            backed_off_ = std::clamp(since_first, milliseconds(0), copy_wait);
           }
           if (got.sample) last_rtt_ms_ = elapsed_ms;
           return got;

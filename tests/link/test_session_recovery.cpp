@@ -118,7 +118,10 @@ TEST_CASE("answers to re-sent commands do not feed the round-trip estimate", "[l
   rig.faults->drop_to_board([](const proto::Frame& f) {
     return f.header.type == proto::MsgType::JointCommand && !(f.header.flags & proto::kFlagRetransmit);
   });
+  const auto t0 = Clock::now();
   for (int i = 0; i < 20; ++i) CHECK(session->command(nudge(1)).positions.size() == 2);
+  // ~150 ms each; waits that fed on themselves took 18 s (doubling to the 1 s cap).
+  CHECK(Clock::now() - t0 < 8s);
   CHECK(session->stats().retransmits >= 20);
   // The HELLO's clean round trip on a pty, not the 150 ms waits each answer came after.
   CHECK(session->stats().rtt_ms < 100.0);
