@@ -187,8 +187,8 @@ std::string Session::no_session_reason(const std::string& what) const {
   if (watchdog)
     return "the board's watchdog ended the session (" + what + "; fault link_timeout, uptime " +
            uptime + " and rising: not a restart)";
-  return "the board ended the session (" + what + "; uptime " + uptime +
-         " and rising: not a restart)";
+  // A restarted node answers before its first heartbeat: the handshake may still show a restart.
+  return "the board ended the session (" + what + "; no restart seen, last uptime " + uptime + ")";
 }
 
 void Session::handle_heartbeat(const proto::Heartbeat& hb, uint8_t seq, Clock::time_point now) {
@@ -436,6 +436,10 @@ void Session::handshake(bool fresh_port) {
       last_reconnect_reason_ += "; the board restarted (reset cause " + std::to_string(caps.reset_cause) +
                                 ", was " + std::to_string(previous_reset_cause) + ")";
     }
+    // The heartbeats that came during a re-handshake may show what its reason could not yet.
+    if (restart_seen_ && !last_reconnect_reason_.empty() &&
+        last_reconnect_reason_.find("restarted") == std::string::npos)
+      last_reconnect_reason_ = "the board restarted (" + restart_note_ + "); first seen as: " + last_reconnect_reason_;
     caps_ = caps;
     pending_.active = false;
     handshaking_ = false;

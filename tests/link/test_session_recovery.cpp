@@ -260,7 +260,7 @@ TEST_CASE("a CLEAR_ESTOP refused with no_session re-handshakes and is sent again
   CHECK(rig.board.clear_estops >= 2);
   CHECK(session->stats().reconnects == 1);
   CHECK_THAT(session->stats().last_reconnect_reason,
-             Catch::Contains("answered CLEAR_ESTOP seq") && Catch::Contains("not a restart"));
+             Catch::Contains("answered CLEAR_ESTOP seq") && Catch::Contains("no restart seen"));
 }
 
 TEST_CASE("a board with a shared secret takes a HELLO whose auth answers its challenge", "[link][auth]") {
