@@ -15,8 +15,12 @@ using std::chrono::milliseconds;
 
 // The reader's longest poll slice: bounds how fast the reader stops and how stale liveness is.
 constexpr milliseconds kReadSlice{10};
-// The board is declared dead after this many of its own heartbeat timeouts without a heartbeat.
+// The board is declared dead after this many of its own heartbeat timeouts without a heartbeat,
+// and never sooner than kMinSilence: it heartbeats every 100 ms, and with a 50 ms watchdog 3
+// timeouts would be one lost heartbeat. At 1 % byte loss 10 in a row go missing once in ~160 h.
+// (The host's verdict only decides when to re-handshake; the board's own watchdog stops motors.)
 constexpr int kSilentTimeouts = 3;
+constexpr milliseconds kMinSilence{1000};
 
 std::string hex32(uint32_t v) {
   char buf[16];
@@ -65,14 +69,14 @@ std::unique_ptr<Session> Session::open(std::unique_ptr<Transport> transport,
                                        const SessionOptions& options) {
   std::unique_ptr<Session> s(new Session(std::move(transport), nullptr, options));
   s->start_reader();
-  s->handshake();
+  s->handshake(true);
   return s;
 }
 
 std::unique_ptr<Session> Session::open(TransportFactory factory, const SessionOptions& options) {
   std::unique_ptr<Session> s(new Session(nullptr, std::move(factory), options));
   s->start_reader();
-  s->handshake();
+  s->handshake(true);
   return s;
 }
 
@@ -130,7 +134,8 @@ void Session::reader_loop() {
         rx_totals_ = rx_.counters();
         beating = handshaking_ || (session_up_ && !dead_);
         if (session_up_ && !dead_) {
-          const milliseconds silent_limit{kSilentTimeouts * int(caps_.heartbeat_timeout_ms)};
+          const milliseconds silent_limit =
+              std::max(kMinSilence, milliseconds(kSilentTimeouts * int(caps_.heartbeat_timeout_ms)));
           if (caps_.heartbeat_timeout_ms != 0 && now - last_board_heartbeat_ > silent_limit)
             mark_dead("no HEARTBEAT from the board for " + std::to_string(silent_limit.count()) + " ms");
         }
@@ -182,8 +187,8 @@ std::string Session::no_session_reason(const std::string& what) const {
   if (watchdog)
     return "the board's watchdog ended the session (" + what + "; fault link_timeout, uptime " +
            uptime + " and rising: not a restart)";
-  return "the board ended the session (" + what + "; uptime " + uptime +
-         " and rising: not a restart)";
+  // A restarted node answers before its first heartbeat: the handshake may still show a restart.
+  return "the board ended the session (" + what + "; no restart seen, last uptime " + uptime + ")";
 }
 
 void Session::handle_heartbeat(const proto::Heartbeat& hb, uint8_t seq, Clock::time_point now) {
@@ -351,17 +356,19 @@ std::string Session::hello_refusal(const proto::Nack& nack) const {
   }
 }
 
-void Session::handshake() {
+void Session::handshake(bool fresh_port) {
   const Clock::time_point t0 = Clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   session_up_ = false;
   dead_ = false;
+  refused_ = false;
   stale_capabilities_ = 0;
   // Opening a Mega's USB port resets it; its first HEARTBEAT says the bootloader is done. A board
   // that never sends one still gets its HELLOs below.
   const uint64_t heartbeats_before = heartbeats_rx_;
-  cv_.wait_until(lock, t0 + options_.first_heartbeat_wait,
-                 [&] { return heartbeats_rx_ > heartbeats_before || port_gone_; });
+  if (fresh_port)
+    cv_.wait_until(lock, t0 + options_.first_heartbeat_wait,
+                   [&] { return heartbeats_rx_ > heartbeats_before || port_gone_; });
   pending_ = Pending{};
   pending_.active = true;
   pending_.type = proto::MsgType::Hello;
@@ -415,11 +422,13 @@ void Session::handshake() {
       ++timeouts_;
       continue;
     }
+    // The board answered, and no retry changes its answer.
+    refused_ = pending_.nack || !pending_.caps;
     if (pending_.nack) fail(hello_refusal(*pending_.nack));
     if (!pending_.caps) fail(name_ + ": board answered HELLO with " + answer_text(pending_) + ", not CAPABILITIES");
     const proto::Capabilities caps = *pending_.caps;
-    if (caps.protocol_version != proto::kProtocolVersion || caps.schema_hash != proto::kSchemaHash)
-      fail(name_ + ": " + mismatch_text(caps.protocol_version, caps.schema_hash));
+    refused_ = caps.protocol_version != proto::kProtocolVersion || caps.schema_hash != proto::kSchemaHash;
+    if (refused_) fail(name_ + ": " + mismatch_text(caps.protocol_version, caps.schema_hash));
     rtt_.add(ms_between(pending_.hello_sent, Clock::now()));
     // A reset cause that changed says the board restarted even when no heartbeat showed it.
     if (had_caps && previous_reset_cause != caps.reset_cause && !restart_seen_) {
@@ -427,6 +436,10 @@ void Session::handshake() {
       last_reconnect_reason_ += "; the board restarted (reset cause " + std::to_string(caps.reset_cause) +
                                 ", was " + std::to_string(previous_reset_cause) + ")";
     }
+    // The heartbeats that came during a re-handshake may show what its reason could not yet.
+    if (restart_seen_ && !last_reconnect_reason_.empty() &&
+        last_reconnect_reason_.find("restarted") == std::string::npos)
+      last_reconnect_reason_ = "the board restarted (" + restart_note_ + "); first seen as: " + last_reconnect_reason_;
     caps_ = caps;
     pending_.active = false;
     handshaking_ = false;
@@ -485,23 +498,12 @@ void Session::reconnect(const std::string& why) {
     start_reader();
   }
   try {
-    handshake();
+    handshake(gone);
   } catch (const LinkError& e) {
     throw LinkError(std::string(e.what()) + " (re-handshaking after: " + why + ")");
   }
   std::lock_guard<std::mutex> lock(mutex_);
   ++reconnects_;
-}
-
-void Session::ensure_alive() {
-  std::string why;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!dead_) return;
-    why = dead_reason_;
-  }
-  if (!options_.reconnect) throw LinkError(named("link is dead: " + why));
-  reconnect(why);
 }
 
 // --- state ---------------------------------------------------------------------------------------

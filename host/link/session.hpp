@@ -43,8 +43,11 @@ struct SessionOptions {
   std::chrono::milliseconds heartbeat_period{kHostHeartbeatPeriod};
   int hello_attempts = 3;
   // Re-sends of one request (JOINT_COMMAND with its seq and kFlagRetransmit; CLEAR_ESTOP and
-  // CONFIG_* as they are idempotent) before the link counts as dead.
-  int retransmits = 5;
+  // CONFIG_* as they are idempotent) before the link counts as dead. At 1 % byte loss a Mega's
+  // command (25 bytes) or its sample (40) is lost 48 % of the time: 5 re-sends leave 1 command in
+  // 80 to a re-handshake, 10 leave 1 in 3000. A dead link costs nothing extra: the board's
+  // silence ends the wait first.
+  int retransmits = 10;
   // Re-handshake (and re-open the port) when the link dies, then keep re-sending the request.
   bool reconnect = true;
   std::string secret;      // shared secret answering the board's HEARTBEAT challenge; empty: none
@@ -151,12 +154,12 @@ class Session final : public Robot {
   // Under mutex_: why the board has no session, told apart by its uptime and faults.
   std::string no_session_reason(const std::string& what) const;
 
-  void handshake();
+  // `fresh_port`: the port was just opened (a Mega resets then), so wait for its first heartbeat
+  // before the HELLO; on a live port a re-handshake starts at once, heartbeats never pausing.
+  void handshake(bool fresh_port);
   proto::Hello make_hello();
   std::string hello_refusal(const proto::Nack& nack) const;
   void reconnect(const std::string& why);
-  // Re-handshakes first when the link died and reconnecting is allowed; throws LinkError otherwise.
-  void ensure_alive();
   // Prefixes `why` with the port unless it names it already.
   std::string named(const std::string& why) const;
   // Encodes one frame with the given seq and header flags into out; returns its length (0: too big).
@@ -213,6 +216,7 @@ class Session final : public Robot {
   bool handshaking_ = false;  // a HELLO went out: heartbeats flow, so its session survives the wait
   bool dead_ = false;
   bool port_gone_ = false;
+  bool refused_ = false;  // the last handshake was answered with a refusal (in use, secret, version)
   std::string dead_reason_;
   // Since the session started: what no_session_reason() tells a restart from a watchdog by.
   bool restart_seen_ = false;
@@ -221,6 +225,9 @@ class Session final : public Robot {
   Clock::time_point last_board_heartbeat_{};
   Clock::time_point session_start_{};
   RttEstimator rtt_;
+  // Karn: a re-sent request's answer is no sample, but bounds the round trip; the next request's
+  // first wait starts there until an answer to a single copy gives the estimator a clean sample.
+  std::chrono::milliseconds backed_off_{0};
   uint64_t heartbeats_rx_ = 0;
   uint64_t heartbeats_tx_ = 0;
   uint64_t faults_ = 0;
