@@ -403,6 +403,8 @@ int run_probe(const ProbeArgs& args) {
   options.hello_attempts = 3;
   options.hello_timeout = std::chrono::milliseconds(std::max(1, args.timeout_ms / 6));
   options.reconnect = false;
+  // A probe asks once and says what it got; ten re-sent copies would take it past its timeout.
+  options.retransmits = 2;
   check_port_argument(args.port, args.baud);
   apply_link_flags(args.port, args.secret_file, args.take_over, options);
   std::unique_ptr<Session> session;

@@ -309,14 +309,16 @@ void Session::handle_frame(const proto::Frame& frame) {
 // --- sending -------------------------------------------------------------------------------------
 
 uint8_t Session::send_with(const Encoder& encode, std::optional<uint8_t> seq, uint8_t flags,
-                           const std::function<void(uint8_t)>& on_seq) {
+                           const std::function<void(uint8_t)>& on_seq, bool new_command) {
   std::lock_guard<std::mutex> wlock(write_mutex_);
   if (!transport_) throw LinkError(name_ + ": port is closed");
   uint8_t buf[proto::kMaxWireFrame];
+  if (!seq && new_command && last_command_seq_ == tx_seq_) ++tx_seq_;
   const uint8_t s = seq ? *seq : tx_seq_;
   const size_t n = encode(s, flags, buf, sizeof buf);
   if (n == 0) throw LinkError(name_ + ": message does not fit a frame");
   if (!seq) ++tx_seq_;
+  if (new_command) last_command_seq_ = s;
   if (on_seq) {
     std::lock_guard<std::mutex> lock(mutex_);
     on_seq(s);

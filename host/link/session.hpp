@@ -171,9 +171,12 @@ class Session final : public Robot {
     };
   }
   // Encodes with `seq` (the next one when empty) and `flags`, runs `on_seq` under mutex_ before
-  // the write so the answer cannot race the wait, and writes the frame. Returns the seq.
+  // the write so the answer cannot race the wait, and writes the frame. Returns the seq. A
+  // `new_command` never takes the seq of the command before it: a lost first copy of it would be
+  // re-sent flagged with that seq, and the board would answer the old command's sample instead of
+  // moving (the 8-bit seq wraps every 256 frames, 6.4 s of heartbeats between two episodes).
   uint8_t send_with(const Encoder& encode, std::optional<uint8_t> seq, uint8_t flags,
-                    const std::function<void(uint8_t)>& on_seq);
+                    const std::function<void(uint8_t)>& on_seq, bool new_command = false);
   template <typename T>
   void send_frame(const T& msg) {
     (void)send_with(encoder_of(msg), std::nullopt, 0, nullptr);
@@ -207,6 +210,7 @@ class Session final : public Robot {
   mutable std::mutex write_mutex_;
   std::unique_ptr<Transport> transport_;
   uint8_t tx_seq_ = 0;  // this host's frame counter (docs/protocol.md: +1 per frame sent)
+  std::optional<uint8_t> last_command_seq_;  // under write_mutex_
 
   mutable std::mutex mutex_;
   std::condition_variable cv_;

@@ -76,7 +76,8 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
                           ++pending_.copies;
                           if (again) ++retransmits_;
                           if (!seq) seq = s;
-                        });
+                        },
+                        type == proto::MsgType::JointCommand && !again);
       } catch (const LinkError& e) {
         // The write failed: the port is gone, and only re-opening it can help.
         std::lock_guard<std::mutex> lock(mutex_);

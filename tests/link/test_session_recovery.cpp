@@ -1,6 +1,7 @@
 // The session on a lossy or slow link, against the scripted fake board: what is re-sent, how, and
 // what a failure says. Losses are picked frames (faulty_transport.hpp), not random ones.
 #include <catch2/catch.hpp>
+#include <atomic>
 #include <chrono>
 #include <functional>
 #include <thread>
@@ -99,6 +100,30 @@ TEST_CASE("a lost SENSOR_SAMPLE is answered again by a copy and the relative mov
   // The next command is a new one: a new seq, no flag, and it moves.
   CHECK(session->command(nudge(5)).positions == std::vector<int16_t>{30, -30});
   CHECK(rig.board.moves == 2);
+}
+
+TEST_CASE("a new command never reuses the previous command's seq, so its lost first copy still moves",
+          "[link][retransmit]") {
+  Rig rig;
+  auto session = rig.open();
+  REQUIRE(session->command(nudge(10)).positions == std::vector<int16_t>{10, -10});
+  const uint8_t first_seq = rig.board.commands_seen().back().seq;
+  // Watch every frame to the board; once the heartbeats have brought the host's frame counter
+  // round to the seq before first_seq, the next command's first copy is lost.
+  auto last_seq = std::make_shared<std::atomic<int>>(-1);
+  auto lose_next_command = std::make_shared<std::atomic<bool>>(false);
+  rig.faults->drop_to_board([=](const proto::Frame& f) {
+    last_seq->store(f.header.seq);
+    if (f.header.type != proto::MsgType::JointCommand || !lose_next_command->load()) return false;
+    lose_next_command->store(false);
+    return true;
+  });
+  const int just_before = (first_seq + 255) % 256;
+  REQUIRE(eventually([&] { return last_seq->load() == just_before; }, 20s));
+  lose_next_command->store(true);
+  CHECK(session->command(nudge(5)).positions == std::vector<int16_t>{15, -15});
+  CHECK(rig.board.moves == 2);
+  CHECK(rig.board.commands_seen().back().seq != first_seq);
 }
 
 TEST_CASE("five lost copies of a command in a row cost no reconnect", "[link][retransmit]") {
