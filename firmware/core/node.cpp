@@ -35,6 +35,11 @@ bool mode_fits(CommandMode mode, JointKind kind) {
 
 Node::Node(Hal& hal, const BoardInfo& info, const NodeConfig& config)
     : hal_(hal), info_(info), config_(config), defaults_(config) {
+  // A board built with a default outside the bound gets the bound: the watchdog promise (motors
+  // off within 300 ms of silence) holds for every backend, not only for what CONFIG_SET accepts.
+  if (defaults_.heartbeat_timeout_ms < kMinHeartbeatTimeoutMs) defaults_.heartbeat_timeout_ms = static_cast<uint16_t>(kMinHeartbeatTimeoutMs);
+  if (defaults_.heartbeat_timeout_ms > kMaxHeartbeatTimeoutMs) defaults_.heartbeat_timeout_ms = static_cast<uint16_t>(kMaxHeartbeatTimeoutMs);
+  config_.heartbeat_timeout_ms = defaults_.heartbeat_timeout_ms;
   if (info_.joint_count > proto::kMaxJoints) info_.joint_count = proto::kMaxJoints;
   if (info_.up_axis > 2) info_.up_axis = 2;
   set_tilt_limit(config_.tilt_limit_deg);

@@ -99,12 +99,15 @@ int run(const pi::CliOptions& opts) {
 
   std::vector<pollfd> fds;
   uint8_t buf[512];
+  // The node takes a bounded number of bytes per poll (a flood must not starve the loop); what it
+  // left is already read from the socket, so the next pass must not sleep on the descriptors.
+  bool input_left = false;
   while (g_stop_signal == 0) {
     fds.clear();
     link->add_poll_fds(fds);
-    (void)::poll(fds.data(), fds.size(), kPollTimeoutMs);
+    (void)::poll(fds.data(), fds.size(), input_left ? 0 : kPollTimeoutMs);
     for (size_t n; (n = link->read(buf, sizeof buf)) > 0;) hal.push_from_host(buf, n);
-    node.poll();
+    input_left = node.poll();
     link->set_node_in_session(node.state() != proto::NodeState::NoSession);
     hal.set_link_challenge(link->challenge());
     hal.service(node);

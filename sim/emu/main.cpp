@@ -23,6 +23,7 @@
 #include <fstream>
 
 #include "common/frame.hpp"
+#include "firmware/core/node.hpp"
 #include "firmware/pi/brat_config.hpp"
 #include "sim/devices/i2c_socket_server.hpp"
 #include "sim/emu/brat_rig.hpp"
@@ -266,8 +267,9 @@ int main(int argc, char** argv) {
   app.add_option("--truth", truth_path, "brat: append ground truth (JSON lines) to this file");
   app.add_option("--seed", options.seed, "seed of the sensor noise");
   app.add_flag("--realtime", options.realtime, "physics follows the wall clock (default: lockstep)");
-  app.add_option("--heartbeat-timeout-ms", options.heartbeat_timeout_ms, "node watchdog timeout")
-      ->check(CLI::Range(50, 5000));
+  app.add_option("--heartbeat-timeout-ms", options.heartbeat_timeout_ms,
+                 "the node's default watchdog timeout (the board's bound applies: 50..300 ms)")
+      ->check(CLI::Range(gaitlab::node::kMinHeartbeatTimeoutMs, gaitlab::node::kMaxHeartbeatTimeoutMs));
 
   EmuOptions bench_options;
   double bench_seconds = 3.0;

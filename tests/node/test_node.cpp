@@ -38,7 +38,7 @@ TEST_CASE("node heartbeats before any HELLO", "[node]") {
 
 TEST_CASE("handshake returns CAPABILITIES echoing the nonce", "[node]") {
   NodeConfig config;
-  config.heartbeat_timeout_ms = 400;
+  config.heartbeat_timeout_ms = 280;
   Bench b(stepper_board(), config);
   b.node.poll();
   b.host.discard();
@@ -55,7 +55,7 @@ TEST_CASE("handshake returns CAPABILITIES echoing the nonce", "[node]") {
   CHECK(caps.reset_cause == 0x02);
   CHECK(caps.sensor == proto::SensorKind::Adxl345);
   CHECK(caps.accel_lsb_per_g == kLsbPerG);
-  CHECK(caps.heartbeat_timeout_ms == 400);
+  CHECK(caps.heartbeat_timeout_ms == 280);
   REQUIRE(caps.joint_count == 6);
   CHECK(caps.joints[5].kind == proto::JointKind::StepperSteps);
   CHECK(caps.joints[5].min == -kStepLimit);

@@ -90,6 +90,17 @@ TEST_CASE("the watchdog accepts 50 to 300 ms only and keeps its value otherwise"
   CHECK(b.host.take_one<proto::Fault>().detail == 300);
 }
 
+TEST_CASE("a board built with a default watchdog outside 50..300 ms runs the nearest bound", "[node]") {
+  for (const auto& [built, runs] : {std::pair<uint16_t, int32_t>{5000, 300}, {10, 50}}) {
+    INFO("built with " << built);
+    NodeConfig config;
+    config.heartbeat_timeout_ms = built;
+    Bench b(stepper_board(), config);
+    b.handshake();
+    CHECK(config_round_trip(b, {ConfigKey::HeartbeatTimeoutMs, 0}).value == runs);
+  }
+}
+
 TEST_CASE("every accepted HELLO starts the session with the board's defaults", "[node]") {
   NodeConfig defaults;
   defaults.heartbeat_timeout_ms = 200;

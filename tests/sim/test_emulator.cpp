@@ -108,7 +108,7 @@ TEST_CASE("a HELLO in-process is answered with the Mega's capabilities") {
 TEST_CASE("a silent host gets FAULT link_timeout after the heartbeat timeout of advance") {
   EmuOptions o;
   SECTION("default 250 ms") {}
-  SECTION("--heartbeat-timeout-ms 400") { o.heartbeat_timeout_ms = 400; }
+  SECTION("--heartbeat-timeout-ms 300, the longest a board allows") { o.heartbeat_timeout_ms = 300; }
   Emulator emu(o);
   std::vector<nlohmann::json> events;
   emu.set_event_sink([&](const nlohmann::json& e) { events.push_back(e); });
