@@ -136,10 +136,8 @@ TEST_CASE("--resume rolls log.jsonl back to its checkpoint, appends emulator.jso
 }
 
 TEST_CASE("the checkpoint's directory is flushed after its rename, so a crash right after keeps it") {
-  if (::access("/usr/bin/strace", X_OK) != 0) {
-    WARN("strace is not installed: skipped");
-    return;
-  }
+  // tools/install-deps installs strace; without it this fails rather than passing unseen.
+  REQUIRE(::access("/usr/bin/strace", X_OK) == 0);
   const fs::path dir = fresh_dir("gaitlab-it", "dirsync");
   const fs::path trace = dir / "trace.txt";
   ChildProcess train({"/usr/bin/strace", "-f", "-qq", "-o", trace.string(), "-e",
