@@ -80,7 +80,7 @@ TrainConfig load_train_config(const std::optional<std::filesystem::path>& file,
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for 1e400
     throw ConfigError("config file " + file->string() + ": not valid JSON (" + e.what() + ")");
   }
   try {
@@ -102,6 +102,10 @@ nlohmann::json to_json(const TrainConfig& c) {
 }
 
 TrainConfig train_config_from_json(const nlohmann::json& j) {
+  // Checked before erase() and value(), which throw json's own errors on other shapes.
+  if (!j.is_object()) throw ConfigError("config: " + j.dump() + " is not a JSON object");
+  if (j.contains("learner")) require_member("learner", j["learner"], kLearners);
+  if (j.contains("task_name")) require_member("task_name", j["task_name"], kTasks);
   nlohmann::json copy = j;
   copy.erase("run");
   const std::string learner = copy.value("learner", "dqn");
