@@ -21,6 +21,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 add_compile_options(-Wall -Wextra -Werror)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+# The libFuzzer build (preset `fuzz`, tests/fuzz): clang with coverage, ASan and UBSan on every
+# source, and only the libraries the fuzz targets exercise — no emulator, no hostd, no Catch2 suite.
+option(GAITLAB_FUZZ "Build only the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+
 if(NOT GAITLAB_AVR)
   set(CMAKE_CXX_STANDARD 20)
   set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -32,6 +36,29 @@ endif()
 
 # The freestanding code targets C++14 everywhere, so a host build catches what avr-g++ 5.4 would reject.
 set(GAITLAB_FREESTANDING_STD 14)
+
+if(GAITLAB_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "GAITLAB_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: use the preset `fuzz`")
+  endif()
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+  find_package(Boost 1.74 REQUIRED)
+  find_package(nlohmann_json 3.11 REQUIRED)
+  find_package(Threads REQUIRED)
+  # Libraries get coverage without libFuzzer's main; the targets link -fsanitize=fuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(common)
+  add_subdirectory(firmware/core)
+  # EXCLUDE_FROM_ALL: only the libraries a target links are built (not brat-node, not the learners'
+  # benchmarks); host/env without GAITLAB_HOSTD_EMULATOR has no ODE walker.
+  add_subdirectory(firmware/pi EXCLUDE_FROM_ALL)
+  add_subdirectory(host/learn EXCLUDE_FROM_ALL)
+  add_subdirectory(host/env EXCLUDE_FROM_ALL)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 add_subdirectory(common)
 add_subdirectory(firmware)
