@@ -2,7 +2,7 @@
 // raw bytes, well-formed frames of any type with any payload, HELLOs and JOINT_COMMANDs built from
 // input fields, CONFIG_SETs, board faults, and a fake clock that input bytes move forward. After
 // every poll the board's safety properties must hold, whatever came before:
-//   - a host silent for the configured watchdog (itself within 50..5000 ms) finds no session and
+//   - a host silent for the configured watchdog (itself within 50..300 ms) finds no session and
 //     no joint moving;
 //   - joints move only in Executing, Executing only inside a session a HELLO opened, and never
 //     while an ESTOP is latched;

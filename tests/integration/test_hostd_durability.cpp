@@ -85,7 +85,7 @@ TEST_CASE("a start that fails leaves no run directory") {
   fs::remove_all(root);
 }
 
-TEST_CASE("--resume rolls log.jsonl back to its checkpoint, appends emulator.jsonl, refuses other settings and a second writer") {
+TEST_CASE("train --resume rolls log.jsonl back to its checkpoint, appends emulator.jsonl, refuses other settings and a second writer") {
   const fs::path dir = fresh_dir("gaitlab-it", "resume");
   std::ofstream(dir / "short.json") << R"({"task": {"episode_steps": 20}})";
   std::ofstream(dir / "longer.json") << R"({"task": {"episode_steps": 30}})";
