@@ -80,7 +80,8 @@ int main(int argc, char** argv) {
                  "start, KIND drop|flip|dup (probability), delay (ms), pause|unplug (for= only); repeatable, "
                  "e.g. --at 5:delay=400 --at 10:unplug,for=3");
   app.add_option("--schedule", schedule_path, "a file of --at specs, one per line ('#' starts a comment)");
-  app.add_option("--seed", options.seed, "seed of the per-byte dice (each direction draws its own stream)");
+  app.add_option("--seed", options.seed, "seed of the per-byte dice (each direction draws its own stream)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--trace", options.trace_path,
                  "write the JOINT_COMMANDs/HELLOs hostd sent and the SENSOR_SAMPLEs/CAPABILITIES the node sent, "
                  "as they left their sender, one JSON line each");
@@ -90,7 +91,8 @@ int main(int argc, char** argv) {
       "bench", "train the emulated Mega for a fixed number of steps through a clean relay and through each fault; "
                "print steps/s and the slow-down of each");
   bench_cmd->add_option("--steps", bench.steps, "training steps per run");
-  bench_cmd->add_option("--seed", bench.seed, "seed of the emulator, the learner and the dice");
+  bench_cmd->add_option("--seed", bench.seed, "seed of the emulator, the learner and the dice")
+      ->check(CLI::NonNegativeNumber);
   bench_cmd->add_option("--rate", bench.rate, "per-byte probability of the drop, flip and dup runs");
   bench_cmd->add_option("--delay-ms", bench.delay_ms, "one-way delay of the delay run");
   bench_cmd->add_option("--delay-steps", bench.delay_steps, "training steps of the delay run (each is a round trip)");
