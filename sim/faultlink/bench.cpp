@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -157,6 +158,13 @@ nlohmann::json run_one(const Condition& c, const BenchOptions& o, const fs::path
   const auto& to_host = counters["to_host"];
   auto both = [&](const char* key) { return to_node[key].get<uint64_t>() + to_host[key].get<uint64_t>(); };
   const uint64_t hellos = to_node["sent_frames"]["hellos"].get<uint64_t>();
+  // Sessions the node started: more than one means hostd reconnected.
+  const std::string emu_log = read_text(dir / "emu.log");
+  int64_t sessions = 0;
+  for (size_t at = emu_log.find("\"event\":\"session\""); at != std::string::npos;
+       at = emu_log.find("\"event\":\"session\"", at + 1)) {
+    ++sessions;
+  }
   nlohmann::json r = {{"link", c.name},
                       {"steps", c.steps},
                       {"exit", code},
@@ -165,6 +173,7 @@ nlohmann::json run_one(const Condition& c, const BenchOptions& o, const fs::path
                       {"commands_sent", to_node["sent_frames"]["joint_commands"]},
                       {"retransmits", to_node["sent_frames"]["retransmits"]},
                       {"hellos", hellos},
+                      {"reconnects", std::max<int64_t>(0, sessions - 1)},
                       {"bytes_dropped", both("dropped")},
                       {"bytes_flipped", both("flipped")},
                       {"bytes_duplicated", both("duplicated")}};

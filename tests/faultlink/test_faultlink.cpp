@@ -88,7 +88,7 @@ MoveAudit audit_moves(const fs::path& trace) {
       for (const json& j : l["joints"]) limits.emplace_back(j["min"].get<int>(), j["max"].get<int>());
       a.expected.assign(limits.size(), 0);  // the emulated Mega starts at its home position
     } else if (type == "joint_command") {
-      REQUIRE_FALSE(limits.empty());
+      if (limits.empty()) FAIL("a JOINT_COMMAND before any CAPABILITIES in " << trace);
       if (l["retransmit"].get<bool>()) {
         ++a.retransmits;
         continue;
@@ -273,6 +273,13 @@ TEST_CASE("training completes through a 400 ms delay that starts mid-run and no 
   const json& to_node = r.counters["to_node"];
   CHECK(to_node["delayed"].get<int>() > 0);
   CHECK(to_node["delayed"].get<int>() < to_node["bytes_in"].get<int>());
+}
+
+TEST_CASE("training survives a 0.5 s unplug mid-run and no relative move runs twice") {
+  // hostd sees its port vanish, re-opens it once it is back and carries on.
+  const TrainResult r = train_through("unplug-train", {"--at", "2.5:unplug,for=0.5"}, 2000);
+  CHECK(r.counters["unplugs"] == 1);
+  CHECK(r.counters["to_host"]["unplug_lost"].get<int>() + r.counters["to_node"]["unplug_lost"].get<int>() > 0);
 }
 
 TEST_CASE("an unplug takes the host's pty away for its window and offers it again at the same path") {
