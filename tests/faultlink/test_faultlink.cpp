@@ -75,6 +75,7 @@ struct MoveAudit {
   int64_t retransmits = 0;
   int64_t samples_checked = 0;
   int64_t samples_wrong = 0;
+  int64_t first_command_us = -1, last_command_us = -1;  // on the relay's clock
   std::vector<int> expected, last_sample;
 };
 
@@ -82,6 +83,7 @@ MoveAudit audit_moves(const fs::path& trace) {
   MoveAudit a;
   std::vector<std::pair<int, int>> limits;
   std::map<int, std::vector<int>> after_seq;
+  int last_fresh_seq = -1;
   for (const json& l : read_jsonl(trace)) {
     const std::string type = l["type"];
     if (type == "capabilities" && limits.empty()) {
@@ -89,10 +91,16 @@ MoveAudit audit_moves(const fs::path& trace) {
       a.expected.assign(limits.size(), 0);  // the emulated Mega starts at its home position
     } else if (type == "joint_command") {
       if (limits.empty()) FAIL("a JOINT_COMMAND before any CAPABILITIES in " << trace);
-      if (l["retransmit"].get<bool>()) {
-        ++a.retransmits;
-        continue;
-      }
+      if (a.first_command_us < 0) a.first_command_us = l["t_us"].get<int64_t>();
+      a.last_command_us = l["t_us"].get<int64_t>();
+      // The host has one command out at a time, so a retransmission repeats the command before
+      // it - unless the first copy never reached the relay (written into a pty an unplug closed):
+      // then this copy is the first the node can see, and it must move.
+      const int seq = l["seq"].get<int>();
+      const bool repeats = last_fresh_seq == seq;
+      if (l["retransmit"].get<bool>()) ++a.retransmits;
+      if (l["retransmit"].get<bool>() && repeats) continue;
+      last_fresh_seq = seq;
       const auto targets = l["targets"].get<std::vector<int>>();
       const bool relative = l["mode"] == "relative_steps";
       bool moves = false;
@@ -102,7 +110,7 @@ MoveAudit audit_moves(const fs::path& trace) {
         a.expected[j] = std::clamp(want, limits[j].first, limits[j].second);
       }
       if (moves) ++a.fresh_moves;
-      after_seq[l["seq"].get<int>()] = a.expected;
+      after_seq[seq] = a.expected;
     } else if (type == "sensor_sample") {
       a.last_sample = l["positions"].get<std::vector<int>>();
       const auto it = after_seq.find(l["command_seq"].get<int>());
@@ -129,7 +137,12 @@ TrainResult train_through(const std::string& name, std::vector<std::string> faul
                       "--steps", std::to_string(steps), "--seed", "3", "--quiet", "--run-dir", (dir / "runs").string()});
   const auto code = train.wait_exit(180s);
   INFO("hostd: " << train.err());
-  REQUIRE(code == 0);
+  if (code != 0) {
+    // How far it got, for the report: a slow run and a stuck one read differently here.
+    const MoveAudit so_far = audit_moves(dir / "trace.jsonl");
+    FAIL("hostd exit " << (code ? std::to_string(*code) : "none within 180 s") << " after " << so_far.fresh_moves
+                       << " moves and " << so_far.retransmits << " retransmissions");
+  }
   TrainResult r;
   r.counters = rig.stop_relay();
   const fs::path run = fs::directory_iterator(dir / "runs")->path();
@@ -153,7 +166,7 @@ TEST_CASE("the move audit finds a relative move that ran twice and one that went
   const std::string caps =
       R"({"type":"capabilities","joints":[{"min":-400,"max":400},{"min":-400,"max":400}]})";
   auto cmd = [](int seq, bool retransmit, int delta) {
-    return json{{"type", "joint_command"}, {"seq", seq}, {"retransmit", retransmit}, {"mode", "relative_steps"},
+    return json{{"type", "joint_command"}, {"t_us", 0}, {"seq", seq}, {"retransmit", retransmit}, {"mode", "relative_steps"},
                 {"targets", {delta, 0}}}.dump();
   };
   auto sample = [](int seq, int p0) {
@@ -177,6 +190,12 @@ TEST_CASE("the move audit finds a relative move that ran twice and one that went
   std::ofstream(dir / "unflagged.jsonl") << caps << '\n' << cmd(4, false, 10) << '\n' << cmd(5, false, 10) << '\n'
                                          << sample(5, 20) << '\n';
   CHECK(audit_moves(dir / "unflagged.jsonl").fresh_moves == 2);
+  // The first copy was lost before the relay saw it; the retransmission is the move.
+  std::ofstream(dir / "first-lost.jsonl") << caps << '\n' << cmd(4, false, 10) << '\n' << sample(4, 10) << '\n'
+                                          << cmd(5, true, 10) << '\n' << sample(5, 20) << '\n';
+  const MoveAudit first_lost = audit_moves(dir / "first-lost.jsonl");
+  CHECK(first_lost.fresh_moves == 2);
+  CHECK(first_lost.samples_wrong == 0);
   fs::remove_all(dir);
 }
 
@@ -273,12 +292,16 @@ TEST_CASE("training completes through a 400 ms delay that starts mid-run and no 
   const json& to_node = r.counters["to_node"];
   CHECK(to_node["delayed"].get<int>() > 0);
   CHECK(to_node["delayed"].get<int>() < to_node["bytes_in"].get<int>());
+  CHECK(r.audit.first_command_us < 1500000);
+  CHECK(r.audit.last_command_us > 5500000);
 }
 
 TEST_CASE("training survives a 0.5 s unplug mid-run and no relative move runs twice") {
   // hostd sees its port vanish, re-opens it once it is back and carries on.
-  const TrainResult r = train_through("unplug-train", {"--at", "2.5:unplug,for=0.5"}, 2000);
+  const TrainResult r = train_through("unplug-train", {"--at", "1.5:unplug,for=0.5"}, 6000);
   CHECK(r.counters["unplugs"] == 1);
+  CHECK(r.audit.first_command_us < 1500000);
+  CHECK(r.audit.last_command_us > 2000000);
   CHECK(r.counters["to_host"]["unplug_lost"].get<int>() + r.counters["to_node"]["unplug_lost"].get<int>() > 0);
 }
 
