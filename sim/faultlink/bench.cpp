@@ -29,9 +29,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-// How long one run may take before it counts as hung (a 40-step delay run needs ~40 s).
-constexpr auto kRunTimeout = std::chrono::minutes(10);
-
 fs::path bin_dir() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
@@ -144,7 +141,7 @@ nlohmann::json run_one(const Condition& c, const BenchOptions& o, const fs::path
                host_pty.string(), "--steps", std::to_string(c.steps), "--seed", std::to_string(o.seed), "--quiet",
                "--run-dir", (dir / "runs").string()},
               dir / "hostd.log");
-  const int code = hostd.wait(kRunTimeout);
+  const int code = hostd.wait(std::chrono::milliseconds(std::llround(o.max_run_s * 1000.0)));
   const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   [[maybe_unused]] ssize_t w = ::write(stop[1], "x", 1);
   relay_thread.join();
@@ -169,7 +166,7 @@ nlohmann::json run_one(const Condition& c, const BenchOptions& o, const fs::path
                       {"steps", c.steps},
                       {"exit", code},
                       {"wall_s", wall_s},
-                      {"steps_per_s", c.steps / wall_s},
+                      {"steps_per_s", code == 0 ? nlohmann::json(c.steps / wall_s) : nlohmann::json(nullptr)},
                       {"commands_sent", to_node["sent_frames"]["joint_commands"]},
                       {"retransmits", to_node["sent_frames"]["retransmits"]},
                       {"hellos", hellos},
@@ -177,6 +174,7 @@ nlohmann::json run_one(const Condition& c, const BenchOptions& o, const fs::path
                       {"bytes_dropped", both("dropped")},
                       {"bytes_flipped", both("flipped")},
                       {"bytes_duplicated", both("duplicated")}};
+  if (code == -1) r["exit"] = "none within --max-run-s";
   if (code != 0) {
     const std::string err = read_text(dir / "hostd.log");
     r["hostd_log_tail"] = err.substr(err.size() > 600 ? err.size() - 600 : 0);
@@ -191,6 +189,9 @@ int run_bench(const BenchOptions& o) {
   if (o.steps < 1 || o.steps > 1000000) throw std::invalid_argument("--steps " + std::to_string(o.steps) + " is outside 1..1000000");
   if (o.delay_steps < 1 || o.delay_steps > 1000000) {
     throw std::invalid_argument("--delay-steps " + std::to_string(o.delay_steps) + " is outside 1..1000000");
+  }
+  if (!(o.max_run_s >= 1.0 && o.max_run_s <= 86400.0)) {
+    throw std::invalid_argument("--max-run-s " + std::to_string(o.max_run_s) + " is outside 1..86400");
   }
   if (!(o.rate > 0.0 && o.rate <= 1.0)) throw std::invalid_argument("--rate " + std::to_string(o.rate) + " is outside (0, 1]");
   if (!(o.delay_ms > 0.0 && o.delay_ms <= kMaxDelayMs)) {
@@ -217,7 +218,7 @@ int run_bench(const BenchOptions& o) {
     const fs::path dir = root / std::to_string(i);
     fs::create_directories(dir);
     nlohmann::json r = run_one(conditions[i], o, dir);
-    if (conditions[i].name == "clean") clean_rate = r["steps_per_s"].get<double>();
+    if (conditions[i].name == "clean") clean_rate = r["steps_per_s"].is_number() ? r["steps_per_s"].get<double>() : 0.0;
     r["slowdown"] = r["exit"] == 0 && clean_rate > 0 ? nlohmann::json(clean_rate / r["steps_per_s"].get<double>()) : nlohmann::json(nullptr);
     all_ok = all_ok && r["exit"] == 0;
     std::cerr << r.dump() << '\n';  // progress: a full bench takes minutes

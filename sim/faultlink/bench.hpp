@@ -13,6 +13,7 @@ struct BenchOptions {
   uint64_t seed = 1;
   double rate = 0.01;        // per-byte probability of the drop, flip and dup runs
   double delay_ms = 400.0;   // one-way, both ways
+  double max_run_s = 300.0;  // a run still going after this is stopped and reported as unfinished
 };
 
 // Returns the process exit code: 0 when every run finished (a failed run is reported in the

@@ -2,7 +2,7 @@
 //   gaitlab-faultlink --node PATH|tcp://HOST:PORT (--pty PATH | --listen tcp://ADDRESS:PORT)
 //                     [--drop P] [--flip P] [--dup P] [--delay-ms D] [--delay-to-node-ms D]
 //                     [--delay-to-host-ms D] [--at SPEC]... [--schedule FILE] [--seed S] [--trace FILE]
-//   gaitlab-faultlink bench [--steps N] [--seed S] [--delay-ms D] [--rate P]
+//   gaitlab-faultlink bench [--steps N] [--delay-steps N] [--seed S] [--delay-ms D] [--rate P] [--max-run-s S]
 // Events go to stdout, one JSON object per line: listening, fault_start, fault_end, unplugged,
 // replugged, client, counters (on SIGUSR1 and at exit), exit.
 #include <signal.h>
@@ -95,6 +95,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   bench_cmd->add_option("--rate", bench.rate, "per-byte probability of the drop, flip and dup runs");
   bench_cmd->add_option("--delay-ms", bench.delay_ms, "one-way delay of the delay run");
+  bench_cmd->add_option("--max-run-s", bench.max_run_s, "stop a run still going after this many seconds");
   bench_cmd->add_option("--delay-steps", bench.delay_steps, "training steps of the delay run (each is a round trip)");
 
   try {

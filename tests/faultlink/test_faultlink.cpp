@@ -307,7 +307,8 @@ TEST_CASE("training survives a 0.5 s unplug mid-run and no relative move runs tw
 
 TEST_CASE("an unplug takes the host's pty away for its window and offers it again at the same path") {
   const fs::path dir = fresh_dir("gaitlab-faultlink", "unplug");
-  Rig rig(dir, {"--at", "1:unplug,for=1.5"});
+  std::ofstream(dir / "schedule.txt") << "# the cable is pulled for 1.5 s\n\n  1:unplug,for=1.5  \n";
+  Rig rig(dir, {"--schedule", (dir / "schedule.txt").string()});
   // hostd holds the port open, as during a run: the unplug must reach it as a hang-up.
   const int held = ::open(rig.host().c_str(), O_RDWR | O_NOCTTY);
   REQUIRE(held >= 0);
