@@ -59,7 +59,7 @@ class FaultSchedule {
   // rate from the flags and a step from --at compose as "from T on, this value".
   double value_at(FaultKind kind, Direction dir, int64_t t_us) const;
   // For the windows (pause, unplug): the end of the window holding `t_us` (chained and
-  // overlapping windows count as one), or nullopt-like -1 when no window holds it.
+  // overlapping windows count as one), or -1 when no window holds it.
   int64_t window_end(FaultKind kind, Direction dir, int64_t t_us) const;
 
   // Starts and ends in (from_us, to_us], in time order.

@@ -51,7 +51,12 @@ int run_relay(fl::RelayOptions options) {
   gaitlab::sim::SignalPipe signals;
   install_counters_request();
   fl::Relay relay(std::move(options), gaitlab::sim::print_event);
-  relay.run(signals.fd(), &g_counter_requests);
+  try {
+    relay.run(signals.fd(), &g_counter_requests);
+  } catch (const std::runtime_error&) {
+    gaitlab::sim::print_event(relay.counters_event());  // what it carried until the node went away
+    throw;
+  }
   const int sig = signals.take();
   gaitlab::sim::print_event(relay.counters_event());
   gaitlab::sim::print_event({{"event", "exit"}, {"signal", gaitlab::sim::SignalPipe::name(sig)}});

@@ -330,6 +330,18 @@ TEST_CASE("an unplug takes the host's pty away for its window and offers it agai
   fs::remove_all(dir);
 }
 
+TEST_CASE("the relay exits 1 naming the node when the node goes away, with its counters") {
+  const fs::path dir = fresh_dir("gaitlab-faultlink", "nodegone");
+  Rig rig(dir, {});
+  rig.emu.signal(SIGTERM);
+  REQUIRE(rig.emu.wait_exit(20s) == 0);
+  REQUIRE(rig.relay.wait_exit(20s) == 1);
+  CHECK_THAT(rig.relay.err(), Catch::Contains((dir / "emu").string()) && Catch::Contains("gone"));
+  CHECK(events_of(rig.relay.out(), "counters").size() == 1);
+  CHECK_FALSE(fs::exists(rig.host()));
+  fs::remove_all(dir);
+}
+
 TEST_CASE("two relays chained over TCP carry hostd probe: one listens, the other connects as its node") {
   const fs::path dir = fresh_dir("gaitlab-faultlink", "tcp");
   ChildProcess emu({bin("gaitlab-emu"), "--robot", "mega", "--pty", (dir / "emu").string()});
