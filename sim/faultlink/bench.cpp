@@ -6,7 +6,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -155,7 +154,8 @@ nlohmann::json run_one(const Condition& c, const BenchOptions& o, const fs::path
   const auto& to_host = counters["to_host"];
   auto both = [&](const char* key) { return to_node[key].get<uint64_t>() + to_host[key].get<uint64_t>(); };
   const uint64_t hellos = to_node["sent_frames"]["hellos"].get<uint64_t>();
-  // Sessions the node started: more than one means hostd reconnected.
+  // Sessions the node started: a reconnect starts one, and so does each HELLO of a handshake the
+  // node answered but the host gave up on.
   const std::string emu_log = read_text(dir / "emu.log");
   int64_t sessions = 0;
   for (size_t at = emu_log.find("\"event\":\"session\""); at != std::string::npos;
@@ -170,7 +170,7 @@ nlohmann::json run_one(const Condition& c, const BenchOptions& o, const fs::path
                       {"commands_sent", to_node["sent_frames"]["joint_commands"]},
                       {"retransmits", to_node["sent_frames"]["retransmits"]},
                       {"hellos", hellos},
-                      {"reconnects", std::max<int64_t>(0, sessions - 1)},
+                      {"node_sessions", sessions},
                       {"bytes_dropped", both("dropped")},
                       {"bytes_flipped", both("flipped")},
                       {"bytes_duplicated", both("duplicated")}};
