@@ -286,22 +286,24 @@ TEST_CASE("training completes through a 400 ms one-way delay and no relative mov
 }
 
 TEST_CASE("training completes through a 400 ms delay that starts mid-run and no relative move runs twice") {
-  // Clean for 1.5 s (a few hundred steps), then 400 ms each way for 4 s, then clean again: the
-  // host meets a round trip 100 times longer than the one it measured, and then the old one.
-  const TrainResult r = train_through("delay-step", {"--at", "1.5:delay=400,for=4"}, 1000);
+  // Clean for 2 s, then 400 ms each way for 3 s, then clean again: the host meets a round trip
+  // hundreds of times longer than the one it measured, and then the old one. 4000 steps cannot
+  // finish before 2 s (an idle machine does ~1000/s) and need the clean end on a loaded one.
+  const TrainResult r = train_through("delay-step", {"--at", "2:delay=400,for=3"}, 4000);
   const json& to_node = r.counters["to_node"];
   CHECK(to_node["delayed"].get<int>() > 0);
   CHECK(to_node["delayed"].get<int>() < to_node["bytes_in"].get<int>());
-  CHECK(r.audit.first_command_us < 1500000);
-  CHECK(r.audit.last_command_us > 5500000);
+  CHECK(r.audit.first_command_us < 2000000);
+  CHECK(r.audit.last_command_us > 5000000);
 }
 
 TEST_CASE("training survives a 0.5 s unplug mid-run and no relative move runs twice") {
   // hostd sees its port vanish, re-opens it once it is back and carries on.
-  const TrainResult r = train_through("unplug-train", {"--at", "1.5:unplug,for=0.5"}, 6000);
+  // From 2 s, when hostd has long been training, to 2.5 s; 6000 steps take longer on any machine.
+  const TrainResult r = train_through("unplug-train", {"--at", "2:unplug,for=0.5"}, 6000);
   CHECK(r.counters["unplugs"] == 1);
-  CHECK(r.audit.first_command_us < 1500000);
-  CHECK(r.audit.last_command_us > 2000000);
+  CHECK(r.audit.first_command_us < 2000000);
+  CHECK(r.audit.last_command_us > 2500000);
   CHECK(r.counters["to_host"]["unplug_lost"].get<int>() + r.counters["to_node"]["unplug_lost"].get<int>() > 0);
 }
 
