@@ -65,14 +65,14 @@ std::unique_ptr<Session> Session::open(std::unique_ptr<Transport> transport,
                                        const SessionOptions& options) {
   std::unique_ptr<Session> s(new Session(std::move(transport), nullptr, options));
   s->start_reader();
-  s->handshake();
+  s->handshake(true);
   return s;
 }
 
 std::unique_ptr<Session> Session::open(TransportFactory factory, const SessionOptions& options) {
   std::unique_ptr<Session> s(new Session(nullptr, std::move(factory), options));
   s->start_reader();
-  s->handshake();
+  s->handshake(true);
   return s;
 }
 
@@ -351,17 +351,19 @@ std::string Session::hello_refusal(const proto::Nack& nack) const {
   }
 }
 
-void Session::handshake() {
+void Session::handshake(bool fresh_port) {
   const Clock::time_point t0 = Clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   session_up_ = false;
   dead_ = false;
+  refused_ = false;
   stale_capabilities_ = 0;
   // Opening a Mega's USB port resets it; its first HEARTBEAT says the bootloader is done. A board
   // that never sends one still gets its HELLOs below.
   const uint64_t heartbeats_before = heartbeats_rx_;
-  cv_.wait_until(lock, t0 + options_.first_heartbeat_wait,
-                 [&] { return heartbeats_rx_ > heartbeats_before || port_gone_; });
+  if (fresh_port)
+    cv_.wait_until(lock, t0 + options_.first_heartbeat_wait,
+                   [&] { return heartbeats_rx_ > heartbeats_before || port_gone_; });
   pending_ = Pending{};
   pending_.active = true;
   pending_.type = proto::MsgType::Hello;
@@ -415,11 +417,13 @@ void Session::handshake() {
       ++timeouts_;
       continue;
     }
+    // The board answered, and no retry changes its answer.
+    refused_ = pending_.nack || !pending_.caps;
     if (pending_.nack) fail(hello_refusal(*pending_.nack));
     if (!pending_.caps) fail(name_ + ": board answered HELLO with " + answer_text(pending_) + ", not CAPABILITIES");
     const proto::Capabilities caps = *pending_.caps;
-    if (caps.protocol_version != proto::kProtocolVersion || caps.schema_hash != proto::kSchemaHash)
-      fail(name_ + ": " + mismatch_text(caps.protocol_version, caps.schema_hash));
+    refused_ = caps.protocol_version != proto::kProtocolVersion || caps.schema_hash != proto::kSchemaHash;
+    if (refused_) fail(name_ + ": " + mismatch_text(caps.protocol_version, caps.schema_hash));
     rtt_.add(ms_between(pending_.hello_sent, Clock::now()));
     // A reset cause that changed says the board restarted even when no heartbeat showed it.
     if (had_caps && previous_reset_cause != caps.reset_cause && !restart_seen_) {
@@ -485,7 +489,7 @@ void Session::reconnect(const std::string& why) {
     start_reader();
   }
   try {
-    handshake();
+    handshake(gone);
   } catch (const LinkError& e) {
     throw LinkError(std::string(e.what()) + " (re-handshaking after: " + why + ")");
   }

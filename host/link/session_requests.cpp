@@ -7,9 +7,10 @@ namespace {
 using std::chrono::milliseconds;
 
 constexpr uint8_t kEstopReasonHost = 0;
-// A request survives this many re-handshakes (a watchdog, a restart, a re-opened port) before its
-// error is final: a second failure right after a recovery is not a passing fault.
-constexpr int kReconnectsPerRequest = 2;
+// A request survives this many re-handshakes (a watchdog, a restart, a re-opened port, or copies
+// that ran out) before its error is final. At 1 % byte loss each fails with p = 20 % (three
+// HELLO/CAPABILITIES exchanges, 58 % lost each for a 6-joint Mega); three in a row, 0.8 %.
+constexpr int kReconnectsPerRequest = 3;
 
 RobotSample to_robot_sample(const proto::SensorSample& s, uint16_t fallback_lsb_per_g) {
   RobotSample out;
@@ -28,7 +29,9 @@ std::string seq_text(const std::vector<uint8_t>& seqs) {
 
 }  // namespace
 
-milliseconds Session::first_wait() const { return rtt_.timeout(options_.retransmit_timeout); }
+milliseconds Session::first_wait() const {
+  return std::max(rtt_.timeout(options_.retransmit_timeout), backed_off_);
+}
 
 std::string Session::answer_text(const Pending& p) {
   if (p.ack) return std::string("an ACK (status ") + proto::status_name(p.ack->status) + ")";
@@ -77,14 +80,18 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
     }
     if (why.empty()) {
       std::unique_lock<std::mutex> lock(mutex_);
-      const milliseconds wait = backoff_wait(attempt, first_wait(), options_.command_timeout) + extra;
-      if (wait_answer(lock, Clock::now() + wait, true)) {
+      const milliseconds copy_wait = backoff_wait(attempt, first_wait(), options_.command_timeout);
+      if (wait_answer(lock, Clock::now() + copy_wait + extra, true)) {
         pending_.active = false;
         const Pending got = pending_;
         if (!got.nack || got.nack->status != proto::Status::NoSession) {
           const double elapsed_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_first).count();
-          // Measured from the first copy: after a loss it overestimates, which only waits longer.
-          if (!rehandshaken) rtt_.add(std::max(0.0, elapsed_ms - double(extra.count())));
+          if (got.copies == 1 && !rehandshaken) {
+            rtt_.add(std::max(0.0, elapsed_ms - double(extra.count())));
+            backed_off_ = milliseconds(0);
+          } else if (got.copies > 1) {
+            backed_off_ = copy_wait;
+          }
           if (got.sample) last_rtt_ms_ = elapsed_ms;
           return got;
         }
@@ -105,9 +112,20 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
       }
       pending_.active = false;
     }
-    if (reconnects_left == 0) throw LinkError(named(why));
-    --reconnects_left;
-    reconnect(why);
+    for (;;) {
+      if (reconnects_left == 0) throw LinkError(named(why));
+      --reconnects_left;
+      try {
+        reconnect(why);
+        break;
+      } catch (const LinkError& e) {
+        // A refusal is final; a port that is still away (an unplug longer than one re-open
+        // deadline) or a board still silent gets the next try.
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (refused_ || (port_gone_ && !factory_)) throw;
+        why = e.what();
+      }
+    }
     rehandshaken = true;
     armed = false;
     attempt = 0;
