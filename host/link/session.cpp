@@ -15,8 +15,12 @@ using std::chrono::milliseconds;
 
 // The reader's longest poll slice: bounds how fast the reader stops and how stale liveness is.
 constexpr milliseconds kReadSlice{10};
-// The board is declared dead after this many of its own heartbeat timeouts without a heartbeat.
+// The board is declared dead after this many of its own heartbeat timeouts without a heartbeat,
+// and never sooner than kMinSilence: it heartbeats every 100 ms, and with a 50 ms watchdog 3
+// timeouts would be one lost heartbeat. At 1 % byte loss 10 in a row go missing once in ~160 h.
+// (The host's verdict only decides when to re-handshake; the board's own watchdog stops motors.)
 constexpr int kSilentTimeouts = 3;
+constexpr milliseconds kMinSilence{1000};
 
 std::string hex32(uint32_t v) {
   char buf[16];
@@ -130,7 +134,8 @@ void Session::reader_loop() {
         rx_totals_ = rx_.counters();
         beating = handshaking_ || (session_up_ && !dead_);
         if (session_up_ && !dead_) {
-          const milliseconds silent_limit{kSilentTimeouts * int(caps_.heartbeat_timeout_ms)};
+          const milliseconds silent_limit =
+              std::max(kMinSilence, milliseconds(kSilentTimeouts * int(caps_.heartbeat_timeout_ms)));
           if (caps_.heartbeat_timeout_ms != 0 && now - last_board_heartbeat_ > silent_limit)
             mark_dead("no HEARTBEAT from the board for " + std::to_string(silent_limit.count()) + " ms");
         }
@@ -182,8 +187,8 @@ std::string Session::no_session_reason(const std::string& what) const {
   if (watchdog)
     return "the board's watchdog ended the session (" + what + "; fault link_timeout, uptime " +
            uptime + " and rising: not a restart)";
-  return "the board ended the session (" + what + "; uptime " + uptime +
-         " and rising: not a restart)";
+  // A restarted node answers before its first heartbeat: the handshake may still show a restart.
+  return "the board ended the session (" + what + "; no restart seen, last uptime " + uptime + ")";
 }
 
 void Session::handle_heartbeat(const proto::Heartbeat& hb, uint8_t seq, Clock::time_point now) {
@@ -431,6 +436,10 @@ void Session::handshake(bool fresh_port) {
       last_reconnect_reason_ += "; the board restarted (reset cause " + std::to_string(caps.reset_cause) +
                                 ", was " + std::to_string(previous_reset_cause) + ")";
     }
+    // The heartbeats that came during a re-handshake may show what its reason could not yet.
+    if (restart_seen_ && !last_reconnect_reason_.empty() &&
+        last_reconnect_reason_.find("restarted") == std::string::npos)
+      last_reconnect_reason_ = "the board restarted (" + restart_note_ + "); first seen as: " + last_reconnect_reason_;
     caps_ = caps;
     pending_.active = false;
     handshaking_ = false;
@@ -495,17 +504,6 @@ void Session::reconnect(const std::string& why) {
   }
   std::lock_guard<std::mutex> lock(mutex_);
   ++reconnects_;
-}
-
-void Session::ensure_alive() {
-  std::string why;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!dead_) return;
-    why = dead_reason_;
-  }
-  if (!options_.reconnect) throw LinkError(named("link is dead: " + why));
-  reconnect(why);
 }
 
 // --- state ---------------------------------------------------------------------------------------

@@ -160,8 +160,6 @@ class Session final : public Robot {
   proto::Hello make_hello();
   std::string hello_refusal(const proto::Nack& nack) const;
   void reconnect(const std::string& why);
-  // Re-handshakes first when the link died and reconnecting is allowed; throws LinkError otherwise.
-  void ensure_alive();
   // Prefixes `why` with the port unless it names it already.
   std::string named(const std::string& why) const;
   // Encodes one frame with the given seq and header flags into out; returns its length (0: too big).
@@ -227,8 +225,8 @@ class Session final : public Robot {
   Clock::time_point last_board_heartbeat_{};
   Clock::time_point session_start_{};
   RttEstimator rtt_;
-  // Karn: the wait that got a re-sent request its answer is where the next request starts, until
-  // an answer to a single copy gives the estimator a clean sample.
+  // Karn: a re-sent request's answer is no sample, but bounds the round trip; the next request's
+  // first wait starts there until an answer to a single copy gives the estimator a clean sample.
   std::chrono::milliseconds backed_off_{0};
   uint64_t heartbeats_rx_ = 0;
   uint64_t heartbeats_tx_ = 0;
