@@ -41,13 +41,19 @@ class RttEstimator {
   double rttvar_ms_ = 0.0;
 };
 
-// The wait for copy `attempt` (0 = the first) of one request: `base` doubling per re-send (a link
-// that is slower than we thought gets time to answer), at most max(cap, base).
+// Copies of one request that wait `base` each before the waits start to double.
+inline constexpr int kFlatCopies = 4;
+
+// The wait for copy `attempt` (0 = the first) of one request: `base` for the first kFlatCopies,
+// then doubling per re-send, at most max(cap, base). A serial line loses frames at random, not from
+// congestion: at 1 % byte loss half of a Mega's command/sample exchanges lose a frame, and doubling
+// from the first re-send made the average command wait 0.4 s (3 commands/s). Only a link that is
+// slower than we thought (a latency step) needs the longer waits, and it gets them by the fifth copy.
 inline std::chrono::milliseconds backoff_wait(int attempt, std::chrono::milliseconds base,
                                               std::chrono::milliseconds cap) {
   const std::chrono::milliseconds limit = std::max(cap, base);
   std::chrono::milliseconds wait = base;
-  for (int i = 0; i < attempt && wait < limit; ++i) wait *= 2;
+  for (int i = kFlatCopies - 1; i < attempt && wait < limit; ++i) wait *= 2;
   return std::min(wait, limit);
 }
 

@@ -36,12 +36,16 @@ struct SessionOptions {
   // this costs a duplicate HELLO, not the session.
   std::chrono::milliseconds hello_timeout{500};
   // The first wait for a request's answer before it is re-sent: at least this, else the measured
-  // round trip's timeout (3 RTT at first); doubling per copy up to command_timeout. A command's
-  // duration_ms is added to each wait.
-  std::chrono::milliseconds retransmit_timeout{200};
+  // round trip's timeout (3 RTT at first); the same for the first kFlatCopies copies, then doubling
+  // up to command_timeout. A command's duration_ms is added to each wait. The floor is low because
+  // the estimate soon covers a Mega's move time (a copy sent while the move runs is not answered
+  // twice), and every lost frame costs it once.
+  std::chrono::milliseconds retransmit_timeout{50};
   std::chrono::milliseconds command_timeout{1000};
   std::chrono::milliseconds heartbeat_period{kHostHeartbeatPeriod};
-  int hello_attempts = 3;
+  // A HELLO and its 6-joint CAPABILITIES are 86 bytes: at 1 % byte loss 58 % of exchanges lose one,
+  // and three attempts failed one handshake in five; ten fail one in 230.
+  int hello_attempts = 10;
   // Re-sends of one request (JOINT_COMMAND with its seq and kFlagRetransmit; CLEAR_ESTOP and
   // CONFIG_* as they are idempotent) before the link counts as dead. At 1 % byte loss a Mega's
   // command (25 bytes) or its sample (40) is lost 48 % of the time: 5 re-sends leave 1 command in

@@ -240,6 +240,8 @@ TEST_CASE("a node that restarts mid-session gets a new handshake and the command
   bench.restart();
   const gaitlab::host::RobotSample s = session->command(move_to(60, -60));
   CHECK(s.positions == std::vector<int16_t>{60, -60});
+  INFO("reconnect reason: " << session->stats().last_reconnect_reason << "; restarts seen "
+                             << session->stats().board_restarts << ", copies re-sent " << session->stats().retransmits);
   CHECK(session->stats().reconnects == 1);
   CHECK(bench.hal->sessions == 2);
   CHECK_THAT(session->stats().last_reconnect_reason, Catch::Contains("the board restarted"));

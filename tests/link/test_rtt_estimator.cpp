@@ -43,12 +43,13 @@ TEST_CASE("a negative or NaN sample is ignored", "[link][rtt]") {
   CHECK_FALSE(rtt.known());
 }
 
-TEST_CASE("the wait doubles per copy up to the cap, and a base above the cap is kept", "[link][rtt]") {
+TEST_CASE("the first four copies wait alike, then the wait doubles up to the cap, and a base above the cap is kept", "[link][rtt]") {
   const milliseconds base(200), cap(1000);
   CHECK(backoff_wait(0, base, cap) == milliseconds(200));
-  CHECK(backoff_wait(1, base, cap) == milliseconds(400));
-  CHECK(backoff_wait(2, base, cap) == milliseconds(800));
-  CHECK(backoff_wait(3, base, cap) == milliseconds(1000));
+  CHECK(backoff_wait(3, base, cap) == milliseconds(200));  // random losses: the first four wait alike
+  CHECK(backoff_wait(4, base, cap) == milliseconds(400));
+  CHECK(backoff_wait(5, base, cap) == milliseconds(800));
+  CHECK(backoff_wait(6, base, cap) == milliseconds(1000));
   CHECK(backoff_wait(50, base, cap) == milliseconds(1000));
   CHECK(backoff_wait(2, milliseconds(2400), cap) == milliseconds(2400));
 }
