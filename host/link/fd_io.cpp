@@ -18,6 +18,12 @@ namespace {
 
 }  // namespace
 
+bool zero_read_means_gone(int fd) {
+  if (!::isatty(fd)) return true;
+  pollfd p{fd, POLLIN, 0};
+  return ::poll(&p, 1, 0) > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0;
+}
+
 size_t fd_read_some(int fd, uint8_t* buf, size_t cap, std::chrono::milliseconds timeout,
                     const std::string& what) {
   pollfd p{fd, POLLIN, 0};
@@ -33,7 +39,10 @@ size_t fd_read_some(int fd, uint8_t* buf, size_t cap, std::chrono::milliseconds 
     throw LinkError(what + ": port gone (hang-up)");
   const ssize_t n = ::read(fd, buf, cap);
   if (n > 0) return static_cast<size_t>(n);
-  if (n == 0) throw LinkError(what + ": port gone (end of file)");
+  if (n == 0) {
+    if (zero_read_means_gone(fd)) throw LinkError(what + ": port gone (end of file)");
+    return 0;
+  }
   if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return 0;
   if (errno == EIO) throw LinkError(what + ": port gone (" + std::strerror(errno) + ")");
   fail(what, "read", errno);

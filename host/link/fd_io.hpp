@@ -10,6 +10,12 @@ namespace gaitlab::host::detail {
 
 enum class FdKind { Tty, Socket };
 
+// Whether a read() that returned 0 after poll() said POLLIN means the port is gone. On a socket it
+// does (the peer closed). A tty is read with VMIN = 0, so its read returns 0 when the input poll
+// saw was flushed before the read (gaitlab-emu drops a stale backlog with tcflush): only a hang-up,
+// which poll reports, ends it. Taking every 0 for EOF ended a run under load with "port gone".
+bool zero_read_means_gone(int fd);
+
 // Throws LinkError("<what>: ...") on hang-up, EOF or an I/O error.
 size_t fd_read_some(int fd, uint8_t* buf, size_t cap, std::chrono::milliseconds timeout,
                     const std::string& what);

@@ -91,7 +91,9 @@ TEST_CASE("train --resume rolls log.jsonl back to its checkpoint, appends emulat
   std::ofstream(dir / "longer.json") << R"({"task": {"episode_steps": 30}})";
   ChildProcess first({bin("hostd"), "train", "--steps", "100", "--config", (dir / "short.json").string(), "--quiet",
                       "--run-dir", (dir / "runs").string()});
-  REQUIRE(first.wait_exit(60s) == 0);
+  const std::optional<int> first_exit = first.wait_exit(60s);
+  INFO("the first train said: " << first.err());
+  REQUIRE(first_exit == 0);
   const auto run = run_dir_in(dir / "runs");
   REQUIRE(run);
   REQUIRE(read_jsonl(*run / "log.jsonl").size() == 5);

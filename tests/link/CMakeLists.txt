@@ -14,6 +14,11 @@ gaitlab_add_test(test_link_node LABEL integration
   SOURCES test_link_node.cpp faulty_transport.cpp
   LIBS gaitlab_link gaitlab_node gaitlab_common util)
 
+# What a read of nothing means on a tty and on a socket (real ptys).
+gaitlab_add_test(test_fd_io LABEL integration
+  SOURCES test_fd_io.cpp
+  LIBS gaitlab_link gaitlab_common util)
+
 # The round-trip estimator and the back-off schedule: pure arithmetic.
 gaitlab_add_test(test_rtt_estimator LABEL unit
   SOURCES test_rtt_estimator.cpp
