@@ -136,16 +136,22 @@ class Harness {
     if (n == 0) return;
     hal_.to_node.insert(hal_.to_node.end(), bytes, bytes + n);
     last_bytes_us_ = hal_.micros();
-    poll();
+    do {
+      poll();
+    } while (!hal_.to_node.empty());
   }
 
   void poll() {
-    node_.poll();
+    const size_t waiting = hal_.to_node.size();
+    const bool input_left = node_.poll();
+    // A poll takes a bounded number of bytes (a flood must not starve the board's main loop) and
+    // says when it left some.
+    GAITLAB_FUZZ_CHECK(waiting - hal_.to_node.size() <= node::kRxBytesPerPoll);
+    GAITLAB_FUZZ_CHECK(input_left || hal_.to_node.empty());
     check();
   }
 
   void check() {
-    GAITLAB_FUZZ_CHECK(hal_.to_node.empty());  // poll() takes every byte the line has
     for (size_t i = seen_events_; i < hal_.events.size(); ++i) {
       switch (hal_.events[i].first) {
         case node::Event::SessionStarted: session_open_ = true; break;
