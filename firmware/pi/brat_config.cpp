@@ -93,7 +93,7 @@ JointConfig parse_joint(const json& j, const std::string& path) {
 }  // namespace
 
 bool operator==(const Ssc32Config& a, const Ssc32Config& b) {
-  return a.port == b.port && a.baud == b.baud;
+  return a.port == b.port && a.baud == b.baud && a.reply_timeout_ms == b.reply_timeout_ms;
 }
 bool operator==(const I2cConfig& a, const I2cConfig& b) {
   return a.device == b.device && a.address == b.address;
@@ -115,6 +115,10 @@ void validate_brat_config(const BratConfig& c) {
   if (c.ssc32.port.empty()) fail("ssc32.port", "\"\" is not a non-empty string");
   if (!is_supported_ssc32_baud(c.ssc32.baud)) {
     fail("ssc32.baud", std::to_string(c.ssc32.baud) + " is not one of 9600, 38400, 115200");
+  }
+  if (c.ssc32.reply_timeout_ms < kMinReplyTimeoutMs || c.ssc32.reply_timeout_ms > kMaxReplyTimeoutMs) {
+    fail("ssc32.reply_timeout_ms", std::to_string(c.ssc32.reply_timeout_ms) + " is not in " +
+                                       std::to_string(kMinReplyTimeoutMs) + ".." + std::to_string(kMaxReplyTimeoutMs));
   }
   if (c.i2c.device.empty()) fail("i2c.device", "\"\" is not a non-empty string");
   if (c.i2c.address < 0 || c.i2c.address > 127) {
@@ -158,13 +162,16 @@ BratConfig parse_brat_config(const std::string& json_text) {
 
   BratConfig c;
   const json& ssc = object_at(root, "", "ssc32");
-  reject_unknown_keys(ssc, "ssc32.", {"port", "baud"});
+  reject_unknown_keys(ssc, "ssc32.", {"port", "baud", "reply_timeout_ms"});
   c.ssc32.port = string_at(ssc, "ssc32.", "port");
   const json& baud = member(ssc, "ssc32.", "baud");
   if (!baud.is_number_integer() || !is_supported_ssc32_baud(baud.get<int>())) {
     fail("ssc32.baud", baud.dump() + " is not one of 9600, 38400, 115200");
   }
   c.ssc32.baud = baud.get<int>();
+  if (ssc.contains("reply_timeout_ms")) {
+    c.ssc32.reply_timeout_ms = int_in(ssc, "ssc32.", "reply_timeout_ms", kMinReplyTimeoutMs, kMaxReplyTimeoutMs);
+  }
 
   const json& i2c = object_at(root, "", "i2c");
   reject_unknown_keys(i2c, "i2c.", {"device", "address"});

@@ -24,7 +24,12 @@ class ConfigError : public std::runtime_error {
 struct Ssc32Config {
   std::string port = "/dev/ttyAMA0";
   int baud = 115200;
+  // How long brat-node waits for an answer before it calls the controller silent. A real SSC-32
+  // answers within a few ms even at 9600 baud; an emulated one on a loaded machine needs longer.
+  int reply_timeout_ms = 50;
 };
+constexpr int kMinReplyTimeoutMs = 10;
+constexpr int kMaxReplyTimeoutMs = 5000;
 
 struct I2cConfig {
   std::string device = "/dev/i2c-1";  // "/dev/i2c-N" or "unix:PATH"

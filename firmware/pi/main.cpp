@@ -57,7 +57,7 @@ int run(const pi::CliOptions& opts) {
   if (opts.secret_file) tcp_options.secret = pi::read_secret_file(*opts.secret_file);
 
   pi::TtyByteLink ssc32_port(config.ssc32.port, config.ssc32.baud);
-  pi::Ssc32Driver ssc32(ssc32_port);
+  pi::Ssc32Driver ssc32(ssc32_port, std::chrono::milliseconds(config.ssc32.reply_timeout_ms));
   std::string version;
   if (const pi::Ssc32Status s = ssc32.version(version); s != pi::Ssc32Status::Ok) {
     log_line("SSC-32 on " + config.ssc32.port + " at " + std::to_string(config.ssc32.baud) +

@@ -11,15 +11,19 @@ namespace gaitlab::sim {
 
 namespace {
 constexpr double kMaxCatchUpS = 0.5;
+constexpr double kMaxStepsPerAdvanceS = 0.005;
+constexpr double kStandBeforePowerOnS = 0.3;
 constexpr double kRoomTempC = 25.0;
 }  // namespace
 
 BratRig::BratRig(std::vector<pi::JointConfig> wiring, uint64_t seed)
     : wiring_(std::move(wiring)), model_(BratConfig{}, seed) {
   if (wiring_.size() != 6) throw std::invalid_argument("brat rig: wiring has " + std::to_string(wiring_.size()) + " joints, not 6");
-  // The power-on sample: the MPU6050 measures even before brat-node wakes it (it just does not
-  // update its registers while asleep).
-  mpu_.set_sample(model_.accel_g(), model_.gyro_dps(), kRoomTempC);
+  // The robot has stood a moment before anyone connects: its feet have taken its weight, so the
+  // first sample a host reads is the ~1 g of standing, not the bounce of landing (0.9..1.2 g).
+  // step() also takes the power-on sample: the MPU6050 measures even before brat-node wakes it (it
+  // just does not update its registers while asleep).
+  for (double t = 0.0; t < kStandBeforePowerOnS; t += model_.dt_s()) step();
 }
 
 void BratRig::receive_ssc32(const uint8_t* data, size_t len) { ssc32_.receive(data, len); }
@@ -44,13 +48,14 @@ void BratRig::step() {
   mpu_.set_sample(model_.accel_g(), model_.gyro_dps(), kRoomTempC);
 }
 
-void BratRig::advance(double wall_elapsed_s) {
+bool BratRig::advance(double wall_elapsed_s) {
   debt_s_ = std::min(debt_s_ + std::max(0.0, wall_elapsed_s), kMaxCatchUpS);
   const double dt = model_.dt_s();
-  while (debt_s_ >= dt) {
+  for (double paid = 0.0; debt_s_ >= dt && paid < kMaxStepsPerAdvanceS; paid += dt) {
     debt_s_ -= dt;
     step();
   }
+  return debt_s_ >= dt;
 }
 
 nlohmann::json truth_json(const BratTruth& t) {

@@ -34,9 +34,11 @@ class BratRig {
   void set_ssc32_reply_fault(Ssc32ReplyFault fault) { ssc32_.set_reply_fault(fault); }
   Ssc32ReplyFault ssc32_reply_fault() const { return ssc32_.reply_fault(); }
 
-  // Physics and the controller follow the wall clock: steps floor(elapsed / dt) (a stall of more
-  // than 0.5 s is not caught up, so a paused process does not spiral).
-  void advance(double wall_elapsed_s);
+  // Physics and the controller follow the wall clock: owes floor(elapsed / dt) steps (a stall of
+  // more than 0.5 s is not caught up, so a paused process does not spiral) and takes at most 5 ms
+  // of them per call, so that a catch-up after a stall never keeps the devices from answering
+  // brat-node for longer than that. Returns whether steps are still owed.
+  bool advance(double wall_elapsed_s);
 
   // The logical pulse of joint j as brat-node meant it (the wiring undone); 0 before any pulse.
   double logical_pulse_us(int joint) const;

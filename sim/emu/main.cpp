@@ -165,10 +165,11 @@ int run_brat_devices(const EmuOptions& options, const std::string& ssc32_path, c
   double last_s = wall_now_s();
   double last_truth_s = -kTruthPeriodS;
   int exit_signal = 0;
+  bool steps_owed = false;
   while (exit_signal == 0) {
     std::vector<pollfd> fds = {{port->master_fd(), POLLIN, 0}, {signals.fd(), POLLIN, 0}};
     for (int fd : i2c->fds()) fds.push_back({fd, POLLIN, 0});
-    poll(fds.data(), fds.size(), 1);
+    poll(fds.data(), fds.size(), steps_owed ? 0 : 1);
     if (fds[1].revents & POLLIN) exit_signal = signals.take();
     // Applied before this round's bytes are read: a command sent after the event line is answered
     // in the new mode.
@@ -178,18 +179,20 @@ int run_brat_devices(const EmuOptions& options, const std::string& ssc32_path, c
       print_reply_fault(rig.ssc32_reply_fault(), rig.sim_time_s());
     }
     uint8_t buf[512];
+    // The devices answer what is asked before physics catches up: brat-node gives a reply 50 ms,
+    // and a loaded machine can owe the physics more than that.
     for (size_t n; (n = port->read(buf, sizeof buf)) > 0;) rig.receive_ssc32(buf, n);
-    const double now_s = wall_now_s();
-    rig.advance(now_s - last_s);
-    last_s = now_s;
+    const std::vector<uint8_t> out = rig.take_ssc32_output();
+    if (!out.empty()) port->write(out.data(), out.size());
+    port->flush();
     i2c->poll();
+    const double now_s = wall_now_s();
+    steps_owed = rig.advance(now_s - last_s);
+    last_s = now_s;
     if (truth.enabled() && rig.sim_time_s() - last_truth_s >= kTruthPeriodS) {
       last_truth_s = rig.sim_time_s();
       truth.write(gaitlab::sim::truth_json(rig.truth()));
     }
-    const std::vector<uint8_t> out = rig.take_ssc32_output();
-    if (!out.empty()) port->write(out.data(), out.size());
-    port->flush();
   }
   print_event({{"event", "exit"}, {"signal", gaitlab::sim::SignalPipe::name(exit_signal)},
                {"sim_time_s", rig.sim_time_s()}});

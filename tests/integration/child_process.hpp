@@ -97,6 +97,10 @@ class ChildProcess {
   bool wait_stdout_contains(const std::string& text, std::chrono::milliseconds timeout) {
     return wait_stdout([&](const std::string& s) { return s.find(text) != std::string::npos; }, timeout);
   }
+  bool wait_stderr_contains(const std::string& text, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    return cv_.wait_for(lock, timeout, [&] { return err_.find(text) != std::string::npos; });
+  }
 
  private:
   void drain(int fd, std::string& into) {

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "tests/integration/child_process.hpp"
+#include "tests/integration/emulated_brat_config.hpp"
 #include "tests/integration/test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -24,10 +25,18 @@ using namespace std::chrono_literals;
 using gaitlab::test::bin;
 using gaitlab::test::ChildProcess;
 using gaitlab::test::eventually;
-using gaitlab::test::free_tcp_port;
+using gaitlab::test::port_after;
+using gaitlab::test::write_emulated_brat_config;
 using gaitlab::test::fresh_dir;
 
 namespace {
+
+// brat-node on a loopback port of its own choosing: the URL hosts reach it at.
+std::string listen_url(ChildProcess& node) {
+  const std::string marker = "host link on tcp://127.0.0.1:";
+  REQUIRE(node.wait_stderr_contains(marker, 20s));
+  return "tcp://127.0.0.1:" + std::to_string(port_after(node.err(), marker));
+}
 
 nlohmann::json last_truth(const fs::path& file) {
   std::ifstream in(file);
@@ -65,10 +74,9 @@ TEST_CASE("brat-node drives the emulated SSC-32 and MPU6050 and hostd probes it,
                     i2c.string(), "--truth", truth.string(), "--seed", "3"});
   REQUIRE(emu.wait_stdout_contains("\"listening\"", 20s));
 
-  const int port = free_tcp_port();
-  const std::string url = "tcp://127.0.0.1:" + std::to_string(port);
-  ChildProcess node({bin("brat-node"), "--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen",
-                     "tcp://127.0.0.1:" + std::to_string(port)});
+  ChildProcess node({bin("brat-node"), "--config", write_emulated_brat_config(dir).string(), "--ssc32",
+                     ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen", "tcp://127.0.0.1:0"});
+  const std::string url = listen_url(node);
 
   // Handshake and one sample: the emulated MPU6050 reads about +1 g on Z standing level.
   nlohmann::json probe;
@@ -94,7 +102,9 @@ TEST_CASE("brat-node drives the emulated SSC-32 and MPU6050 and hostd probes it,
   write_posture_policy(policy);
   ChildProcess real({bin("hostd"), "eval", "--policy", policy.string(), "--task", "brat-walk", "--port", url,
                      "--truth", truth.string(), "--episodes", "1"});
-  REQUIRE(real.wait_exit(120s) == 0);
+  const auto real_exit = real.wait_exit(120s);
+  INFO("hostd eval stderr:\n" << real.err() << "\nbrat-node stderr:\n" << node.err());
+  REQUIRE(real_exit == 0);
   // The probe's exit left brat-node e-stopped: the run cleared it, so its commands really ran.
   CHECK(node.err().find("estop cleared") != std::string::npos);
   const auto via_node = nlohmann::json::parse(real.out());
@@ -178,9 +188,9 @@ TEST_CASE("garbled SSC-32 replies make brat-node raise FAULT controller_silent f
   REQUIRE(emu.wait_stdout_contains("\"listening\"", 20s));
   CHECK(emu.out().find("\"ssc32_reply_fault\":\"none\"") != std::string::npos);
 
-  const int port = free_tcp_port();
-  const std::string url = "tcp://127.0.0.1:" + std::to_string(port);
-  ChildProcess node({bin("brat-node"), "--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen", url});
+  ChildProcess node({bin("brat-node"), "--config", write_emulated_brat_config(dir).string(), "--ssc32",
+                     ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen", "tcp://127.0.0.1:0"});
+  const std::string url = listen_url(node);
 
   // A clean controller first: the probe's command completes with a sample.
   ProbeResult clean;
@@ -242,7 +252,7 @@ TEST_CASE("brat-node refuses to start against an SSC-32 whose VER reply is garbl
   CHECK(emu.out().find(std::string("\"ssc32_reply_fault\":\"") + c.mode + "\"") != std::string::npos);
 
   ChildProcess node({bin("brat-node"), "--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(), "--listen",
-                     "tcp://127.0.0.1:" + std::to_string(free_tcp_port())});
+                     "tcp://127.0.0.1:0"});
   CHECK(node.wait_exit(20s) == 1);
   CHECK(node.err().find(c.why) != std::string::npos);
   CHECK_FALSE(emu.wait_exit(0ms).has_value());

@@ -1,6 +1,6 @@
 #pragma once
-// What the tests that run programs share besides ChildProcess: a scratch directory of their own, a
-// free TCP port and a connection to one, and polling a condition up to a deadline (never a bare sleep).
+// What the tests that run programs share besides ChildProcess: a scratch directory of their own, the
+// port a program bound and a connection to it, and polling a condition up to a deadline (never a bare sleep).
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -23,20 +23,13 @@ inline std::filesystem::path fresh_dir(const std::string& prefix, const std::str
   return dir;
 }
 
-// A loopback TCP port nothing listens on right now (the kernel picks it; the program under test
-// binds it a moment later).
-inline int free_tcp_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) throw std::runtime_error("free_tcp_port: socket() failed");
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-                  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0;
-  ::close(fd);
-  if (!ok) throw std::runtime_error("free_tcp_port: no loopback port to bind");
-  return ntohs(a.sin_port);
+// The port in a log line "<marker><port>" of a program told to listen on port 0. Binding port 0
+// itself is the only race-free way to a free port: one probed and closed first can be taken by
+// any other test's socket before the program binds it.
+inline int port_after(const std::string& log, const std::string& marker) {
+  const size_t at = log.find(marker);
+  if (at == std::string::npos) throw std::runtime_error("port_after: no '" + marker + "' in the log");
+  return std::stoi(log.substr(at + marker.size()));
 }
 
 // A client socket connected to 127.0.0.1:port (a program under test listening there).

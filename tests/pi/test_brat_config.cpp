@@ -32,6 +32,7 @@ TEST_CASE("the default config parses into the documented channel map", "[pi][con
   const BratConfig c = default_brat_config();
   CHECK(c.ssc32.port == "/dev/ttyAMA0");
   CHECK(c.ssc32.baud == 115200);
+  CHECK(c.ssc32.reply_timeout_ms == 50);
   CHECK(c.i2c.device == "/dev/i2c-1");
   CHECK(c.i2c.address == 0x68);
   REQUIRE(c.joints.size() == 6);
@@ -51,6 +52,12 @@ TEST_CASE("firmware/pi/brat.json is the built-in default", "[pi][config]") {
   CHECK(from_file == default_brat_config());
 }
 
+TEST_CASE("the SSC-32 reply timeout may be set for a slow controller", "[pi][config]") {
+  json j = default_json();
+  j["ssc32"]["reply_timeout_ms"] = 1000;
+  CHECK(parse_brat_config(j.dump()).ssc32.reply_timeout_ms == 1000);
+}
+
 TEST_CASE("config errors name the key and the value", "[pi][config]") {
   SECTION("channel out of range") {
     json j = default_json();
@@ -66,6 +73,13 @@ TEST_CASE("config errors name the key and the value", "[pi][config]") {
     json j = default_json();
     j["ssc32"]["baud"] = 57600;
     CHECK(error_of(j) == "ssc32.baud: 57600 is not one of 9600, 38400, 115200");
+  }
+  SECTION("a reply timeout too short for any controller, or long enough to hide a dead one") {
+    json j = default_json();
+    j["ssc32"]["reply_timeout_ms"] = 5;
+    CHECK(error_of(j) == "ssc32.reply_timeout_ms: 5 is not in 10..5000");
+    j["ssc32"]["reply_timeout_ms"] = 60000;
+    CHECK(error_of(j) == "ssc32.reply_timeout_ms: 60000 is not in 10..5000");
   }
   SECTION("a string where a number belongs") {
     json j = default_json();

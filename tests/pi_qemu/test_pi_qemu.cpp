@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "tests/integration/child_process.hpp"
+#include "tests/integration/emulated_brat_config.hpp"
 #include "tests/integration/test_support.hpp"
 #include "tests/pi_qemu/elf_header.hpp"
 
@@ -26,7 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 using gaitlab::test::ChildProcess;
 using gaitlab::test::eventually;
-using gaitlab::test::free_tcp_port;
+using gaitlab::test::port_after;
 using gaitlab::test::fresh_dir;
 using gaitlab::test::read_elf_header;
 
@@ -199,9 +200,12 @@ TEST_CASE("the ARM hostd probes the ARM brat-node over TCP, trains neat on it le
                     "--i2c-socket", i2c.string(), "--seed", "3"});
   REQUIRE(emu.wait_stdout_contains("\"listening\"", std::chrono::seconds(20)));
 
-  const std::string url = "tcp://127.0.0.1:" + std::to_string(free_tcp_port());
-  ChildProcess node(qemu_argv(node_program, {"--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(),
-                                             "--listen", url}));
+  ChildProcess node(qemu_argv(node_program, {"--config", gaitlab::test::write_emulated_brat_config(dir).string(),
+                                             "--ssc32", ssc32.string(), "--i2c", "unix:" + i2c.string(),
+                                             "--listen", "tcp://127.0.0.1:0"}));
+  const std::string marker = "host link on tcp://127.0.0.1:";
+  REQUIRE(node.wait_stderr_contains(marker, std::chrono::seconds(60)));
+  const std::string url = "tcp://127.0.0.1:" + std::to_string(port_after(node.err(), marker));
 
   nlohmann::json probe;
   const bool probed = eventually(
