@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "common/hmac_sha256.hpp"
+#include "host/link/pty_identity.hpp"
 #include "host/link/session.hpp"
 
 namespace gaitlab::host {
@@ -82,7 +83,16 @@ std::unique_ptr<Session> Session::open(TransportFactory factory, const SessionOp
 
 std::unique_ptr<Session> Session::open_port(const std::string& port, uint32_t baud,
                                             const SessionOptions& options) {
-  return open([port, baud] { return open_transport(port, baud); }, options);
+  // A re-open must reach the pty of the first open, not a stranger's that took its number.
+  auto first_pty = std::make_shared<std::optional<PtyIdentity>>();
+  return open(
+      [port, baud, first_pty] {
+        if (*first_pty) require_same_pty(port, **first_pty);
+        std::unique_ptr<Transport> t = open_transport(port, baud);
+        if (!*first_pty) *first_pty = pty_identity(port);
+        return t;
+      },
+      options);
 }
 
 Session::~Session() {

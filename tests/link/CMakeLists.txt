@@ -23,3 +23,8 @@ gaitlab_add_test(test_fd_io LABEL integration
 gaitlab_add_test(test_rtt_estimator LABEL unit
   SOURCES test_rtt_estimator.cpp
   LIBS gaitlab_link)
+
+# A re-open reaches the pty of the first open, not one that took its number (real ptys).
+gaitlab_add_test(test_pty_identity LABEL integration
+  SOURCES test_pty_identity.cpp
+  LIBS gaitlab_link util)
