@@ -23,14 +23,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void check_backend_flags(const ConnectOptions& c, bool emulate) {
-  if (c.port && emulate) {
-    throw ConfigError("--port " + excerpt(*c.port) + " and --emulate: choose one robot (a port, or the emulator)");
-  }
-  if (c.port && c.in_process) {
-    throw ConfigError("--in-process runs the emulator inside hostd; it cannot go with --port " + excerpt(*c.port));
-  }
-  // Checked (and the secret file read) before anything is created, such as a run directory.
+// Checked (and the secret file read) before anything is created, such as a run directory.
+void check_link_flags(const ConnectOptions& c) {
   SessionOptions scratch;
   apply_link_flags(c.port, c.secret_file, c.take_over, scratch);
 }
@@ -83,10 +77,7 @@ namespace {
 std::string default_task(const std::string& robot) { return robot == "brat" ? "brat-walk" : "mega-balance"; }
 
 // Which robot, task, learner and backend go together; the message names the one that does not fit.
-void check_task_fits(const TrainConfig& c, const ConnectOptions& connect) {
-  if (c.task == "walker" && connect.port) {
-    throw ConfigError("--task walker is simulated only (in-process); it cannot go with --port " + excerpt(*connect.port));
-  }
+void check_task_fits(const TrainConfig& c) {
   if (c.task == "mega-balance" && c.robot != "mega") {
     throw ConfigError("--task mega-balance is the Mega biped's; --robot " + c.robot + " runs brat-walk");
   }
@@ -121,13 +112,8 @@ nlohmann::json init_checkpoint(const std::filesystem::path& from, const TrainCon
   return *state;
 }
 
-// Before a run directory exists: a hostd without the emulator (the Pi build) refuses a run that needs
-// it, naming the task or the backend.
-void require_train_backend(const TrainConfig& config, ConnectOptions connect) {
-  if (is_simulated_task(config.task)) require_emulator("task \"" + config.task + "\"");
-  connect.robot = config.robot;
-  if (config.robot == "brat") connect.in_process = true;  // as run_train connects without --port
-  require_backend_built(connect);
+Backend resolve_train_backend(const TrainConfig& config, const TrainArgs& args) {
+  return resolve_backend({"train", config.task, config.robot, args.connect.port, args.connect.in_process, args.emulate});
 }
 
 int64_t checkpoint_generation(const nlohmann::json& state) {
@@ -166,10 +152,10 @@ void check_resume_flags(const TrainArgs& args, const TrainConfig& run, uint64_t 
 }
 
 // The run's robot and learner loop, from connecting to the final checkpoint.
-void train_in(RunDir& run, const TrainConfig& config, const TrainArgs& args, ConnectOptions connect,
-              RunContext& ctx, const nlohmann::json* resume_from, FILE* progress) {
+void train_in(RunDir& run, const TrainConfig& config, const TrainArgs& args, Backend backend,
+              const ConnectOptions& connect, RunContext& ctx, const nlohmann::json* resume_from, FILE* progress) {
   const int threads = std::max(1, args.threads);
-  if (is_simulated_task(config.task)) {
+  if (backend == Backend::Simulated) {
     if (progress) {
       std::fprintf(progress, "hostd: training %s on the %s (in-process, %d threads), run %s\n",
                    config.learner.c_str(), config.task.c_str(), threads, run.path().c_str());
@@ -177,7 +163,7 @@ void train_in(RunDir& run, const TrainConfig& config, const TrainArgs& args, Con
     train_simulated(config, connect.seed, ctx, threads, resume_from);
     return;
   }
-  Connection conn = connect_for_run(connect);
+  Connection conn = connect_for_run(backend, connect);
   if (progress) {
     const std::string where = conn.backend == Backend::EmulatorPty ? "gaitlab-emu over " + conn.robot->describe()
                                                                      : conn.robot->describe();
@@ -203,12 +189,13 @@ void train_in(RunDir& run, const TrainConfig& config, const TrainArgs& args, Con
 int run_train(const TrainArgs& args) {
   // First of all: from here on Ctrl-C is noticed (and a run directory cleaned up), never fatal.
   install_stop_handlers();
-  check_backend_flags(args.connect, args.emulate);
+  check_link_flags(args.connect);
   if (args.connect.port) check_port_argument(*args.connect.port, args.connect.baud);
   TrainConfig config;
   uint64_t seed = args.seed.value_or(1);
   std::optional<RunDir> run;
   std::optional<nlohmann::json> checkpoint;
+  Backend backend = Backend::Simulated;
   if (args.resume) {
     try {
       run.emplace(RunDir::open(*args.resume));
@@ -224,7 +211,7 @@ int run_train(const TrainArgs& args) {
       throw ConfigError("--resume " + excerpt(args.resume->string()) + ": the run has no checkpoint to resume from (" +
                         run->checkpoint_path().string() + ")");
     }
-    require_train_backend(config, args.connect);
+    backend = resolve_train_backend(config, args);
     // The log continues from the checkpoint: lines of episodes after it (a crash) are dropped, so the
     // summary, the curve and the reward windows count each episode once. An older checkpoint without
     // the count keeps every whole line.
@@ -236,8 +223,8 @@ int run_train(const TrainArgs& args) {
     const std::string task = args.task ? *args.task : default_task(robot);
     config = load_train_config(args.config_file, args.preset, args.learner.value_or("dqn"), task);
     config.robot = robot;
-    check_task_fits(config, args.connect);
-    require_train_backend(config, args.connect);
+    check_task_fits(config);
+    backend = resolve_train_backend(config, args);
     if (args.init_from) checkpoint = init_checkpoint(*args.init_from, config);
     run.emplace(RunDir::create(args.runs_root, make_run_id(config.task, config.learner, seed)));
   }
@@ -246,12 +233,6 @@ int run_train(const TrainArgs& args) {
   connect.robot = config.robot;
   connect.seed = seed;
   connect.emulator_events = run->path() / "emulator.jsonl";
-  // The BRAT's emulator runs in-process: only there can brat-walk stand a fallen robot back up.
-  if (config.robot == "brat") connect.in_process = true;
-  const Backend backend = config.task == "walker" ? Backend::EmulatorInProcess
-                          : connect.port          ? Backend::Port
-                          : connect.in_process    ? Backend::EmulatorInProcess
-                                                  : Backend::EmulatorPty;
 
   Budget budget = args.budget.steps || args.budget.episodes || args.budget.generations || args.budget.minutes
                       ? args.budget
@@ -274,7 +255,7 @@ int run_train(const TrainArgs& args) {
                         {"minutes", budget.minutes}}}};
       run->write_config(saved);
     }
-    train_in(*run, config, args, connect, ctx, checkpoint ? &*checkpoint : nullptr, progress);
+    train_in(*run, config, args, backend, connect, ctx, checkpoint ? &*checkpoint : nullptr, progress);
   } catch (...) {
     // A new run that failed before its first episode (the robot never answered, Ctrl-C while
     // connecting) holds nothing worth keeping; after it, the learner has saved its checkpoint.
@@ -305,7 +286,7 @@ int run_train(const TrainArgs& args) {
 }
 
 int run_eval(const EvalArgs& args) {
-  check_backend_flags(args.connect, args.emulate);
+  check_link_flags(args.connect);
   const nlohmann::json policy = read_json_file(args.policy, "policy");
   const std::string learner = policy.is_object() ? policy.value("learner", "") : "";
   if (std::find(kLearners.begin(), kLearners.end(), learner) == kLearners.end()) {
@@ -317,12 +298,11 @@ int run_eval(const EvalArgs& args) {
   std::optional<TrainConfig> run_config;
   if (fs::exists(sibling)) run_config = train_config_from_json(read_json_file(sibling, "config"));
   const std::string task = args.task ? *args.task : run_config ? run_config->task : "mega-balance";
+  const std::string robot = task == "brat-walk" ? "brat" : "mega";
+  const Backend backend =
+      resolve_backend({"eval", task, robot, args.connect.port, args.connect.in_process, args.emulate});
 
-  if (is_simulated_task(task)) {
-    if (args.connect.port) {
-      throw ConfigError("--task " + task + " is simulated only (in-process); it cannot go with --port " +
-                        *args.connect.port);
-    }
+  if (backend == Backend::Simulated) {
     const EnvFactory factory = simulated_task_factory(task, learner);
     const ActorFactory actor = actor_from_policy(policy, factory(args.seed)->spec());
     WorkerPool pool(args.threads);
@@ -343,10 +323,9 @@ int run_eval(const EvalArgs& args) {
   }
   ConnectOptions connect = args.connect;
   connect.seed = args.seed;
-  connect.robot = task == "brat-walk" ? "brat" : "mega";
-  if (connect.robot == "brat" && !connect.port) connect.in_process = true;
+  connect.robot = robot;
   install_stop_handlers();
-  Connection conn = connect_for_run(connect);
+  Connection conn = connect_for_run(backend, connect);
   std::optional<BratWalkBackends> walk;
   std::unique_ptr<Env> task_env;
   BratWalkTask* brat = nullptr;

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "host/app/commands.hpp"
-#include "host/app/emulator_support.hpp"
+#include "host/app/backend.hpp"
 #include "host/app/tasks.hpp"
 #include "host/app/train_config.hpp"
 #include "host/config/config_error.hpp"
@@ -152,8 +152,7 @@ bool plot_compare(const fs::path& dir, const std::vector<std::string>& learners,
 }  // namespace
 
 int run_compare(const CompareArgs& args) {
-  require_emulator("compare (it trains on the simulated \"" + args.task + "\")");
-  if (!is_simulated_task(args.task)) {
+  if (resolve_backend({"compare", args.task, "", std::nullopt, false, false}) != Backend::Simulated) {
     throw ConfigError("--task " + args.task + ": compare trains in-process, on a simulated task (walker)");
   }
   if (args.learners.empty()) throw ConfigError("--learners: name at least one learner");
@@ -204,7 +203,7 @@ int run_compare(const CompareArgs& args) {
     budget.steps = args.budget_steps;
     nlohmann::json saved = to_json(config);
     saved["run"] = {{"seed", job.seed},
-                    {"backend", "in-process"},
+                    {"backend", backend_name(Backend::Simulated)},
                     {"threads", 1},
                     {"budget", {{"steps", budget.steps}, {"episodes", 0}, {"generations", 0}, {"minutes", 0}}}};
     run.write_config(saved);

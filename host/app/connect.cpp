@@ -8,6 +8,7 @@
 #include <cstring>
 #include <exception>
 #include <functional>
+#include <stdexcept>
 #include <mutex>
 #include <thread>
 
@@ -18,23 +19,6 @@
 #include "host/run/run_context.hpp"
 
 namespace gaitlab::host {
-
-const char* backend_name(Backend b) {
-  switch (b) {
-    case Backend::Port: return "port";
-    case Backend::EmulatorPty: return "emulator-pty";
-    case Backend::EmulatorInProcess: return "emulator-in-process";
-  }
-  return "unknown";
-}
-
-void require_backend_built(const ConnectOptions& options) {
-  if (options.port) return;
-  if (options.in_process) {
-    require_emulator("--in-process (and --robot brat without --port, which runs in-process)", kGivePortOrWorkstation);
-  }
-  require_emulator("--emulate (and --robot mega without --port: gaitlab-emu over a pty)", kGivePortOrWorkstation);
-}
 
 void check_port_argument(const std::string& port, uint32_t baud) {
   if (baud == 0) throw ConfigError("--baud 0: a baud rate is > 0 (the boards use 250000)");
@@ -118,21 +102,22 @@ std::unique_ptr<Robot> open_unless_stopped(std::function<std::unique_ptr<Robot>(
 
 }  // namespace
 
-Connection connect_for_run(const ConnectOptions& options) {
-  require_backend_built(options);
+Connection connect_for_run(Backend backend, const ConnectOptions& options) {
+  if (backend == Backend::Simulated || (backend == Backend::Port) != options.port.has_value()) {
+    throw std::logic_error(std::string("connect_for_run: backend ") + backend_name(backend) +
+                           (options.port ? " with --port " + *options.port : std::string(" without --port")));
+  }
   Connection c;
+  c.backend = backend;
   // The emulator process starts on this thread: its PR_SET_PDEATHSIG fires when the thread that
   // forked it ends, so a worker thread would take it down with itself.
   std::string what;
-  if (options.port) {
+  if (backend == Backend::Port) {
     check_port_argument(*options.port, options.baud);
-    c.backend = Backend::Port;
     what = *options.port;
-  } else if (options.in_process) {
-    c.backend = Backend::EmulatorInProcess;
+  } else if (backend == Backend::EmulatorInProcess) {
     what = "the emulator (in-process)";
   } else {
-    c.backend = Backend::EmulatorPty;
     EmulatorProcessOptions emu;
     emu.robot = options.robot;
     emu.seed = options.seed;
@@ -145,10 +130,10 @@ Connection connect_for_run(const ConnectOptions& options) {
   apply_link_flags(options.port, options.secret_file, options.take_over, session);
   auto access = std::make_shared<EmulatorAccess*>(nullptr);
   c.robot = open_unless_stopped(
-      [options, session, port, access]() -> std::unique_ptr<Robot> {
+      [in_process = backend == Backend::EmulatorInProcess, options, session, port, access]() -> std::unique_ptr<Robot> {
         std::unique_ptr<Session> s =
-            port.empty() ? Session::open(make_inprocess_transport(options.robot, options.seed, access.get()), session)
-                         : Session::open_port(port, options.baud, session);
+            in_process ? Session::open(make_inprocess_transport(options.robot, options.seed, access.get()), session)
+                       : Session::open_port(port, options.baud, session);
         s->resume();
         return s;
       },

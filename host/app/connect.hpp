@@ -6,17 +6,16 @@
 #include <optional>
 #include <string>
 
+#include "host/app/backend.hpp"
 #include "host/app/emulator_process.hpp"
 #include "host/app/inprocess_transport.hpp"
 #include "host/link/session.hpp"
 
 namespace gaitlab::host {
 
-enum class Backend { Port, EmulatorPty, EmulatorInProcess };
-
 struct ConnectOptions {
-  std::optional<std::string> port;  // set => Backend::Port
-  bool in_process = false;          // with no port: the emulator inside hostd instead of over a pty
+  std::optional<std::string> port;  // --port (resolve_backend: then Backend::Port)
+  bool in_process = false;          // --in-process (resolve_backend: the emulator inside hostd)
   uint32_t baud = kDefaultBaud;
   std::string robot = "mega";
   uint64_t seed = 1;                // the emulator's seed
@@ -35,11 +34,6 @@ struct Connection {
   EmulatorAccess* in_process = nullptr;  // in-process only: the emulator behind the robot
 };
 
-// A hostd built without the emulator (the Pi build) has only Backend::Port: throws ConfigError naming
-// the emulator backend `options` asks for. connect_for_run() checks it first; `train` also checks it
-// before it creates a run directory.
-void require_backend_built(const ConnectOptions& options);
-
 // The --port and --baud a user gave, checked before anything is created: a malformed tcp:// URL or a
 // baud rate of 0 is a ConfigError naming the value (exit 2), not a link failure.
 void check_port_argument(const std::string& port, uint32_t baud);
@@ -49,9 +43,9 @@ void check_port_argument(const std::string& port, uint32_t baud);
 // move anything. Starting a run is the operator's go-ahead; probe leaves the state as it is.
 // Throws LinkError (nothing answers, versions disagree), std::runtime_error (emulator missing), or
 // Interrupted when Ctrl-C arrives while it waits for the robot.
-Connection connect_for_run(const ConnectOptions& options);
-
-const char* backend_name(Backend b);
+// `backend` is resolve_backend()'s answer for these options (not Backend::Simulated, which has no
+// robot to connect to).
+Connection connect_for_run(Backend backend, const ConnectOptions& options);
 
 // --secret-file and --take-over into `session`: both need a --port, the secret a tcp:// one (only
 // brat-node's TCP link asks for it). Throws ConfigError naming the flag or the secret file.
