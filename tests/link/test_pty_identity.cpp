@@ -2,7 +2,6 @@
 // (the link made again) and the same pty are not.
 #include <catch2/catch.hpp>
 
-#include <pty.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -10,26 +9,13 @@
 
 #include "host/link/pty_identity.hpp"
 #include "host/link/robot.hpp"
+#include "tests/link/raw_pty.hpp"
 
 namespace fs = std::filesystem;
 using namespace gaitlab::host;
+using Pty = gaitlab::test::RawPty;
 
 namespace {
-
-struct Pty {
-  int master = -1;
-  int slave = -1;
-  std::string name;
-  Pty() {
-    char buf[128];
-    REQUIRE(::openpty(&master, &slave, buf, nullptr, nullptr) == 0);
-    name = buf;
-  }
-  ~Pty() {
-    ::close(slave);
-    ::close(master);
-  }
-};
 
 fs::path scratch_link(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("gaitlab-pty-identity-" + name + "-" + std::to_string(::getpid()));
