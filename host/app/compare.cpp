@@ -117,7 +117,7 @@ namespace {
 // Training return against env steps, every seed of a learner in its colour.
 bool plot_compare(const fs::path& dir, const std::vector<std::string>& learners, const std::vector<RunOutcome>& runs,
                   const std::string& task, double threshold, std::string* error) {
-  std::string plot = "set title 'hostd compare: " + task + "'\nset xlabel 'env steps'\nset ylabel 'training return'\n"
+  std::string plot = "set title " + gnuplot_quoted("hostd compare: " + task) + "\nset xlabel 'env steps'\nset ylabel 'training return'\n"
                      "set grid\nset key bottom right\nset arrow from graph 0, first " + fixed(threshold, 1) +
                      " to graph 1, first " + fixed(threshold, 1) + " nohead dt 2\nplot ";
   std::vector<fs::path> tables;
@@ -139,8 +139,8 @@ bool plot_compare(const fs::path& dir, const std::vector<std::string>& learners,
       out << "\n\n";  // a new block: gnuplot does not join one seed's last point to the next's first
     }
     tables.push_back(table);
-    plot += (k ? ", " : "") + std::string("'") + table.string() + "' using 1:2 with lines lc " +
-            std::to_string(k + 1) + " title '" + learners[k] + "'";
+    plot += (k ? ", " : "") + gnuplot_quoted(table.string()) + " using 1:2 with lines lc " +
+            std::to_string(k + 1) + " title " + gnuplot_quoted(learners[k]);
   }
   plot += "\n";
   const bool ok = render_gnuplot(dir / "compare.png", plot, error);

@@ -1,6 +1,7 @@
 #include "host/run/run_dir.hpp"
 
 #include <fcntl.h>
+#include <spawn.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -12,6 +13,7 @@
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
+#include <vector>
 
 #include "host/config/config_error.hpp"
 #include "host/config/json_file.hpp"
@@ -270,10 +272,10 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
     }
   }
   const std::string plot =
-      "set title '" + title + "'\n"
+      "set title " + gnuplot_quoted(title) + "\n"
       "set xlabel 'episode'\nset ylabel 'reward window (mean of last rewards)'\n"
       "set y2label 'episode return'\nset y2tics\nset grid\nset key bottom right\n"
-      "plot '" + table.string() + "' using 1:2 with lines lw 2 title 'reward window', "
+      "plot " + gnuplot_quoted(table.string()) + " using 1:2 with lines lw 2 title 'reward window', "
       "'' using 1:3 axes x1y2 with points pt 7 ps 0.4 title 'episode return'\n";
   const bool ok = render_gnuplot(png, plot, error);
   std::error_code ec;
@@ -281,10 +283,56 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
   return ok;
 }
 
+namespace {
+
+// Runs `argv` (found on PATH) with its stdout and stderr into `output`; its wait status, or -1 when
+// it could not start. An argv, not a shell line: a run directory's name is data, never a command.
+int run_capturing_output(const std::vector<std::string>& argv, std::string& output) {
+  int pipe_fds[2];
+  if (::pipe2(pipe_fds, O_CLOEXEC) != 0) return -1;
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], STDOUT_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], STDERR_FILENO);
+  std::vector<char*> args;
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = -1;
+  const int spawned = ::posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(pipe_fds[1]);
+  char buf[256];
+  for (ssize_t n; (n = ::read(pipe_fds[0], buf, sizeof buf)) > 0 || (n < 0 && errno == EINTR);) {
+    if (n > 0) output.append(buf, static_cast<size_t>(n));
+  }
+  ::close(pipe_fds[0]);
+  if (spawned != 0) {
+    output = argv[0] + ": " + std::strerror(spawned);
+    return -1;
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return -1;
+  }
+  return status;
+}
+
+}  // namespace
+
+std::string gnuplot_quoted(const std::string& text) {
+  // Inside gnuplot's single quotes nothing is special but the quote itself, written twice.
+  std::string out = "'";
+  for (char c : text) {
+    if (c == '\'') out += '\'';
+    out += c;
+  }
+  return out + "'";
+}
+
 bool render_gnuplot(const fs::path& png, const std::string& commands, std::string* error) {
   const fs::path tmp_png = png.string() + kTmp;
   const std::string script = "set terminal pngcairo size 900,500 noenhanced\n"
-                             "set output '" + tmp_png.string() + "'\n" + commands;
+                             "set output " + gnuplot_quoted(tmp_png.string()) + "\n" + commands;
   const fs::path script_path = png.string() + ".gp" + kTmp;
   std::error_code ec;
   try {
@@ -295,14 +343,8 @@ bool render_gnuplot(const fs::path& png, const std::string& commands, std::strin
     fs::remove(script_path, ec);
     throw;
   }
-  const std::string cmd = "gnuplot '" + script_path.string() + "' 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
   std::string output;
-  if (p) {
-    char buf[256];
-    while (std::fgets(buf, sizeof buf, p)) output += buf;
-  }
-  const int status = p ? ::pclose(p) : -1;
+  const int status = run_capturing_output({"gnuplot", script_path.string()}, output);
   fs::remove(script_path, ec);
   if (status != 0 || !fs::exists(tmp_png)) {
     fs::remove(tmp_png, ec);

@@ -104,6 +104,9 @@ class RunDir {
 bool plot_curve(const std::filesystem::path& log_jsonl, const std::filesystem::path& png,
                 const std::string& title, std::string* error);
 
+// `text` as a gnuplot string literal, quotes included: a run's name or path may hold a quote.
+std::string gnuplot_quoted(const std::string& text);
+
 // Runs gnuplot on `commands` (everything after the terminal and output lines) into png, atomically:
 // false, with the reason in `error`, when gnuplot is missing or fails.
 bool render_gnuplot(const std::filesystem::path& png, const std::string& commands, std::string* error);

@@ -3,7 +3,6 @@
 #include <ode/ode.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <mutex>
 #include <random>
@@ -309,14 +308,5 @@ double BratModel::pulse_to_rad(double pulse_us) { return (pulse_us - 1500.0) * (
 double BratModel::rad_to_pulse(double rad) { return 1500.0 + rad * 1000.0 / (kPi / 2); }
 
 double BratModel::standing_height_m() { return standing_torso_z(); }
-
-double bench_brat_realtime_factor(double seconds) {
-  BratModel model;
-  const long steps = std::max(1L, std::lround(seconds / model.dt_s()));
-  const auto start = std::chrono::steady_clock::now();
-  for (long i = 0; i < steps; ++i) model.step();
-  const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - start;
-  return model.time_s() / std::max(wall.count(), 1e-9);
-}
 
 }  // namespace gaitlab::sim

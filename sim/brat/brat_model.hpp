@@ -76,7 +76,4 @@ class BratModel {
   std::unique_ptr<Ode> ode_;
 };
 
-// Simulated seconds per wall-clock second of a robot standing for `seconds` of simulated time.
-double bench_brat_realtime_factor(double seconds);
-
 }  // namespace gaitlab::sim

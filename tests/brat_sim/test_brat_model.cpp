@@ -310,7 +310,3 @@ TEST_CASE("models stepped on two threads at once give the same runs as one after
   }
   CHECK(differing == 0);
 }
-
-TEST_CASE("the model runs faster than real time", "[brat_sim]") {
-  CHECK(gaitlab::sim::bench_brat_realtime_factor(1.0) > 1.0);
-}

@@ -76,6 +76,20 @@ TEST_CASE("the learning curve is plotted to a png by gnuplot") {
   fs::remove_all(root);
 }
 
+TEST_CASE("a run whose path holds a quote, a dollar and spaces still gets its curve") {
+  const fs::path root = fresh_dir("curve") / "it's $HOME; `x`";
+  fs::create_directories(root);
+  RunDir run = RunDir::create(root, "r");
+  for (int i = 0; i < 5; ++i) run.append_log({{"episode", i}, {"reward_window", 0.1 * i}, {"episode_return", i}});
+  std::string error;
+  const bool plotted = plot_curve(run.log_path(), run.curve_path(), "Bob's run", &error);
+  INFO(error);
+  CHECK(plotted);
+  CHECK(fs::file_size(run.curve_path()) > 0);
+  CHECK(gnuplot_quoted("it's") == "'it''s'");
+  fs::remove_all(root.parent_path());
+}
+
 TEST_CASE("the run context stops at the first budget that is spent and logs every episode") {
   const fs::path root = fresh_dir("ctx");
   RunDir run = RunDir::create(root, "r");

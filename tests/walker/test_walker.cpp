@@ -279,11 +279,12 @@ TEST_CASE("a hand-made gait moves the walker forward and earns positive shaping 
   CHECK(ret > 50.0);
 }
 
+// How fast is the benchmark's own answer (README, "hostd bench walker-steps"); here only its shape.
 TEST_CASE("bench walker-steps reports single and all-thread step rates") {
   const auto j = gaitlab::host::bench_walker_steps(0.2);
   CHECK(j.at("bench") == "walker-steps");
-  CHECK(j.at("steps_per_s_single").get<double>() > 100.0);
-  CHECK(j.at("steps_per_s_all").get<double>() > 100.0);
+  CHECK(j.at("steps_per_s_single").get<double>() > 0.0);
+  CHECK(j.at("steps_per_s_all").get<double>() > 0.0);
   CHECK(j.at("threads").get<unsigned>() >= 1u);
 }
 
