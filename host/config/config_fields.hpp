@@ -1,11 +1,13 @@
 #pragma once
-// Reading one section of a JSON configuration into a struct, key by key, so that every section
-// (a task's, a learner's) rejects the same mistakes with the same kind of message: an unknown key, a
-// value of the wrong type, a value out of range — each naming "<section>.<key>" and the value.
+// One table per configuration section (a task's, a learner's) that both reads the section into its
+// struct, key by key, and writes the struct back out, so a field is named once. Reading rejects the
+// same mistakes in every section with the same kind of message: an unknown key, a value of the wrong
+// type, a value out of range — each naming "<section>.<key>" and the value.
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <map>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -60,13 +62,14 @@ template <typename Config>
 class ConfigFields {
  public:
   using Setter = std::function<void(Config&, const nlohmann::json&)>;
+  using Getter = std::function<nlohmann::json(const Config&)>;
 
   explicit ConfigFields(std::string section) : section_(std::move(section)) {}
 
   // A real number; `ok` decides the range and `rule` says it in the error ("is not > 0").
   ConfigFields& number(const std::string& key, double Config::*field, std::function<bool(double)> ok,
                        const std::string& rule) {
-    return custom(key, [section = section_, key, field, ok, rule](Config& c, const nlohmann::json& v) {
+    return custom(key, field, [section = section_, key, field, ok, rule](Config& c, const nlohmann::json& v) {
       const double x = config_number(section, key, v);
       if (!ok(x)) config_bad_value(section, key, v, rule);
       c.*field = x;
@@ -76,7 +79,7 @@ class ConfigFields {
   // A whole number in [min_value, max_value]; 1e5 is accepted as the integer it is.
   ConfigFields& integer(const std::string& key, int Config::*field, int min_value,
                         int max_value = std::numeric_limits<int>::max()) {
-    return custom(key, [section = section_, key, field, min_value, max_value](Config& c, const nlohmann::json& v) {
+    return custom(key, field, [section = section_, key, field, min_value, max_value](Config& c, const nlohmann::json& v) {
       const int x = config_integer(section, key, v);
       if (x < min_value || x > max_value) {
         config_bad_value(section, key, v,
@@ -89,7 +92,7 @@ class ConfigFields {
   }
 
   ConfigFields& boolean(const std::string& key, bool Config::*field) {
-    return custom(key, [section = section_, key, field](Config& c, const nlohmann::json& v) {
+    return custom(key, field, [section = section_, key, field](Config& c, const nlohmann::json& v) {
       if (!v.is_boolean()) config_bad_value(section, key, v, "is not true or false");
       c.*field = v.get<bool>();
     });
@@ -97,7 +100,7 @@ class ConfigFields {
 
   // One of a fixed set of strings.
   ConfigFields& choice(const std::string& key, std::string Config::*field, std::vector<std::string> allowed) {
-    return custom(key, [section = section_, key, field, allowed](Config& c, const nlohmann::json& v) {
+    return custom(key, field, [section = section_, key, field, allowed](Config& c, const nlohmann::json& v) {
       bool ok = false;
       for (const auto& a : allowed) ok = ok || (v.is_string() && v.get<std::string>() == a);
       if (!ok) {
@@ -112,7 +115,7 @@ class ConfigFields {
   // A non-empty array of positive layer widths, e.g. [24, 18, 14]: at most kMaxLayers of them, each
   // at most kMaxLayerWidth.
   ConfigFields& layer_widths(const std::string& key, std::vector<int> Config::*field) {
-    return custom(key, [section = section_, key, field](Config& c, const nlohmann::json& v) {
+    return custom(key, field, [section = section_, key, field](Config& c, const nlohmann::json& v) {
       if (!v.is_array() || v.empty()) config_bad_value(section, key, v, "is not a non-empty array of layer widths");
       if (v.size() > static_cast<size_t>(config_limit::kMaxLayers)) {
         config_bad_value(section, key, v, "has more than " + std::to_string(config_limit::kMaxLayers) + " layers");
@@ -130,8 +133,17 @@ class ConfigFields {
     });
   }
 
-  ConfigFields& custom(const std::string& key, Setter setter) {
-    setters_[key] = std::move(setter);
+  // A field whose JSON is the member's own (nlohmann's conversion), read by `setter`.
+  template <typename T>
+  ConfigFields& custom(const std::string& key, T Config::*field, Setter setter) {
+    return custom(key, std::move(setter), [field](const Config& c) { return nlohmann::json(c.*field); });
+  }
+
+  ConfigFields& custom(const std::string& key, Setter setter, Getter getter) {
+    // A key named twice would have its first field silently never read nor written.
+    if (!fields_.emplace(key, Field{std::move(setter), std::move(getter)}).second) {
+      throw std::logic_error(section_ + "." + key + ": declared twice in the config table");
+    }
     return *this;
   }
 
@@ -140,23 +152,41 @@ class ConfigFields {
   Config apply(const nlohmann::json& j, Config base) const {
     if (!j.is_object()) throw ConfigError(section_ + ": " + excerpt(j.dump()) + " is not an object of settings");
     for (const auto& [key, value] : j.items()) {
-      const auto it = setters_.find(key);
-      if (it == setters_.end()) {
+      const auto it = fields_.find(key);
+      if (it == fields_.end()) {
         std::string known;
-        for (const auto& [name, setter] : setters_) known += (known.empty() ? "" : ", ") + name;
+        for (const auto& [name, field] : fields_) known += (known.empty() ? "" : ", ") + name;
         throw ConfigError(section_ + "." + excerpt(key) + ": unknown key (value " + excerpt(value.dump()) +
                           "); known keys: " + known);
       }
-      it->second(base, value);
+      it->second.set(base, value);
     }
     return base;
+  }
+
+  // Every key of the table with its value in `c`: what apply() reads back into the same struct, and
+  // what config.json and checkpoints hold.
+  nlohmann::json to_json(const Config& c) const {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [key, field] : fields_) j[key] = field.get(c);
+    return j;
+  }
+
+  std::vector<std::string> keys() const {
+    std::vector<std::string> names;
+    for (const auto& [key, field] : fields_) names.push_back(key);
+    return names;
   }
 
   const std::string& section() const { return section_; }
 
  private:
+  struct Field {
+    Setter set;
+    Getter get;
+  };
   std::string section_;
-  std::map<std::string, Setter> setters_;
+  std::map<std::string, Field> fields_;
 };
 
 }  // namespace gaitlab::host

@@ -46,21 +46,7 @@ BratWalkConfig brat_walk_config_from_json(const nlohmann::json& j, BratWalkConfi
   return task_fields().apply(j, base);
 }
 
-nlohmann::json to_json(const BratWalkConfig& c) {
-  return {{"move_ms", c.move_ms},
-          {"episode_steps", c.episode_steps},
-          {"observe_joints", c.observe_joints},
-          {"observe_action", c.observe_action},
-          {"observe_phase", c.observe_phase},
-          {"gait_period_ms", c.gait_period_ms},
-          {"action_range", c.action_range},
-          {"energy_cost", c.energy_cost},
-          {"jerk_cost", c.jerk_cost},
-          {"fall_penalty", c.fall_penalty},
-          {"survival_reward", c.survival_reward},
-          {"tilt_fall_deg", c.tilt_fall_deg},
-          {"settle_ms", c.settle_ms}};
-}
+nlohmann::json to_json(const BratWalkConfig& c) { return task_fields().to_json(c); }
 
 BratWalkTask::BratWalkTask(Robot& robot, const BratWalkConfig& config, WalkOracle* oracle, WalkOperator* op,
                            uint64_t seed)

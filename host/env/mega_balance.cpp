@@ -37,18 +37,7 @@ MegaBalanceConfig mega_balance_config_from_json(const nlohmann::json& j, MegaBal
   return task_fields().apply(j, base);
 }
 
-nlohmann::json to_json(const MegaBalanceConfig& c) {
-  return {{"step_size", c.step_size},
-          {"tilt_threshold_deg", c.tilt_threshold_deg},
-          {"reward_fall", c.reward_fall},
-          {"reward_in_range", c.reward_in_range},
-          {"reward_still", c.reward_still},
-          {"still_accel_g", c.still_accel_g},
-          {"up_axis", c.up_axis},
-          {"episode_steps", c.episode_steps},
-          {"terminate_on_fall", c.terminate_on_fall},
-          {"reset_pose", c.reset_pose}};
-}
+nlohmann::json to_json(const MegaBalanceConfig& c) { return task_fields().to_json(c); }
 
 MegaBalanceTask::MegaBalanceTask(Robot& robot, const MegaBalanceConfig& config)
     : robot_(robot), config_(config), spec_{"mega-balance", 6, 2 * kMegaJoints} {

@@ -63,18 +63,7 @@ ArsConfig ars_config_from_json(const nlohmann::json& j, ArsConfig base) {
   return c;
 }
 
-nlohmann::json to_json(const ArsConfig& c) {
-  return {{"version", c.version},
-          {"step_size", c.step_size},
-          {"noise", c.noise},
-          {"directions", c.directions},
-          {"top_directions", c.top_directions},
-          {"max_episode_steps", c.max_episode_steps},
-          {"reward_shift", c.reward_shift},
-          {"reward_clip", c.reward_clip},
-          {"eval_episodes", c.eval_episodes},
-          {"checkpoint_every_iterations", c.checkpoint_every_iterations}};
-}
+nlohmann::json to_json(const ArsConfig& c) { return ars_fields().to_json(c); }
 
 // ---------------------------------------------------------------------------------------------
 // Rollouts

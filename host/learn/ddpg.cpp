@@ -65,24 +65,7 @@ const ConfigFields<DdpgConfig>& ddpg_fields() {
 
 DdpgConfig ddpg_config_from_json(const nlohmann::json& j, DdpgConfig base) { return ddpg_fields().apply(j, base); }
 
-nlohmann::json to_json(const DdpgConfig& c) {
-  return {{"actor_hidden", c.actor_hidden},
-          {"critic_hidden", c.critic_hidden},
-          {"actor_learning_rate", c.actor_learning_rate},
-          {"critic_learning_rate", c.critic_learning_rate},
-          {"gamma", c.gamma},
-          {"tau", c.tau},
-          {"batch_size", c.batch_size},
-          {"buffer_size", c.buffer_size},
-          {"learning_starts", c.learning_starts},
-          {"policy_frequency", c.policy_frequency},
-          {"noise", c.noise},
-          {"noise_std", c.noise_std},
-          {"ou_theta", c.ou_theta},
-          {"ou_dt", c.ou_dt},
-          {"reward_clip", c.reward_clip},
-          {"checkpoint_every_episodes", c.checkpoint_every_episodes}};
-}
+nlohmann::json to_json(const DdpgConfig& c) { return ddpg_fields().to_json(c); }
 
 // ---------------------------------------------------------------------------------------------
 // The agent

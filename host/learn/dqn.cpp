@@ -90,29 +90,7 @@ const ConfigFields<DqnConfig>& dqn_fields() {
 
 DqnConfig dqn_config_from_json(const nlohmann::json& j, DqnConfig base) { return dqn_fields().apply(j, base); }
 
-nlohmann::json to_json(const DqnConfig& c) {
-  return {{"hidden", c.hidden},
-          {"learning_rate", c.learning_rate},
-          {"adam_beta1", c.adam_beta1},
-          {"adam_beta2", c.adam_beta2},
-          {"adam_eps", c.adam_eps},
-          {"gamma", c.gamma},
-          {"exploration", c.exploration},
-          {"temperature", c.temperature},
-          {"epsilon_start", c.epsilon_start},
-          {"epsilon_end", c.epsilon_end},
-          {"epsilon_decay_steps", c.epsilon_decay_steps},
-          {"batch_size", c.batch_size},
-          {"buffer_size", c.buffer_size},
-          {"learning_starts", c.learning_starts},
-          {"train_every", c.train_every},
-          {"target_update_every", c.target_update_every},
-          {"tau", c.tau},
-          {"huber_delta", c.huber_delta},
-          {"max_grad_norm", c.max_grad_norm},
-          {"reward_window", c.reward_window},
-          {"checkpoint_every_episodes", c.checkpoint_every_episodes}};
-}
+nlohmann::json to_json(const DqnConfig& c) { return dqn_fields().to_json(c); }
 
 // ---------------------------------------------------------------------------------------------
 // The agent

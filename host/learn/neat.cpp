@@ -80,39 +80,7 @@ const ConfigFields<NeatConfig>& neat_fields() {
 
 NeatConfig neat_config_from_json(const nlohmann::json& j, NeatConfig base) { return neat_fields().apply(j, base); }
 
-nlohmann::json to_json(const NeatConfig& c) {
-  return {{"population_size", c.population_size},
-          {"bias_input", c.bias_input},
-          {"recurrent", c.recurrent},
-          {"initial_weight_range", c.initial_weight_range},
-          {"sigmoid_slope", c.sigmoid_slope},
-          {"c1_excess", c.c1_excess},
-          {"c2_disjoint", c.c2_disjoint},
-          {"c3_weight", c.c3_weight},
-          {"normalize_min_genes", c.normalize_min_genes},
-          {"compat_threshold", c.compat_threshold},
-          {"target_species", c.target_species},
-          {"threshold_step", c.threshold_step},
-          {"threshold_min", c.threshold_min},
-          {"stagnation_generations", c.stagnation_generations},
-          {"elitism_min_size", c.elitism_min_size},
-          {"survival_fraction", c.survival_fraction},
-          {"mutate_only_fraction", c.mutate_only_fraction},
-          {"interspecies_mating", c.interspecies_mating},
-          {"disabled_inherit", c.disabled_inherit},
-          {"weight_mutation_prob", c.weight_mutation_prob},
-          {"weight_gene_rate", c.weight_gene_rate},
-          {"weight_perturb_prob", c.weight_perturb_prob},
-          {"weight_perturb_power", c.weight_perturb_power},
-          {"weight_replace_range", c.weight_replace_range},
-          {"weight_max", c.weight_max},
-          {"add_node_prob", c.add_node_prob},
-          {"add_connection_prob", c.add_connection_prob},
-          {"toggle_enable_prob", c.toggle_enable_prob},
-          {"add_connection_attempts", c.add_connection_attempts},
-          {"max_episode_steps", c.max_episode_steps},
-          {"checkpoint_every_generations", c.checkpoint_every_generations}};
-}
+nlohmann::json to_json(const NeatConfig& c) { return neat_fields().to_json(c); }
 
 // ---------------------------------------------------------------------------------------------
 // Genomes and their operators
