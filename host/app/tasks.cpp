@@ -3,6 +3,7 @@
 #include "host/config/config_error.hpp"
 #include "host/env/discretised_env.hpp"
 #include "host/env/walker_task.hpp"
+#include "host/learn/bench.hpp"
 
 namespace gaitlab::host {
 
@@ -23,6 +24,6 @@ void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx
   if (config.learner == "dqn") train_dqn(*factory(seed), config.dqn, seed, ctx, resume_from);
 }
 
-nlohmann::json bench_simulated_steps(double seconds) { return bench_walker_steps(seconds); }
+nlohmann::json bench_simulated_steps(double seconds) { return bench_env_steps("walker-steps", walker_factory(), seconds); }
 
 }  // namespace gaitlab::host

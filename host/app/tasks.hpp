@@ -27,7 +27,7 @@ EnvFactory simulated_task_factory(const std::string& task, const std::string& le
 void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx, int threads,
                      const nlohmann::json* resume_from = nullptr);
 
-// `hostd bench walker-steps`: the walker's raw simulation speed (walker_task.hpp).
+// `hostd bench walker-steps`: the walker's raw simulation speed (bench_env_steps, host/learn/bench.hpp).
 nlohmann::json bench_simulated_steps(double seconds);
 
 }  // namespace gaitlab::host

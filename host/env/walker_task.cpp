@@ -1,12 +1,8 @@
 #include "host/env/walker_task.hpp"
 
-#include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <random>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
 #include "common/splitmix64.hpp"
 
@@ -61,58 +57,6 @@ StepResult WalkerTask::step(const std::vector<float>& action) {
 
 EnvFactory walker_factory(const WalkerTaskConfig& config) {
   return [config](uint64_t seed) -> std::unique_ptr<Env> { return std::make_unique<WalkerTask>(seed, config); };
-}
-
-namespace {
-
-struct BenchCount {
-  long steps = 0;
-  double seconds = 0.0;
-};
-
-BenchCount run_random_walker(double seconds, uint64_t seed) {
-  WalkerTask task(seed);
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  std::vector<float> action(4);
-  task.reset();
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto deadline = t0 + std::chrono::duration<double>(seconds);
-  BenchCount c;
-  while (true) {
-    for (int k = 0; k < 32; ++k) {
-      for (float& a : action) a = u(rng);
-      const StepResult r = task.step(action);
-      ++c.steps;
-      if (r.terminated || r.truncated) task.reset();
-    }
-    const auto now = std::chrono::steady_clock::now();
-    if (now >= deadline) {
-      c.seconds = std::chrono::duration<double>(now - t0).count();
-      return c;
-    }
-  }
-}
-
-}  // namespace
-
-nlohmann::json bench_walker_steps(double seconds) {
-  if (!(seconds > 0)) throw std::invalid_argument("bench walker-steps: seconds must be > 0");
-  const BenchCount single = run_random_walker(seconds, 1);
-  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
-  std::vector<BenchCount> counts(threads);
-  std::vector<std::thread> pool;
-  for (unsigned i = 0; i < threads; ++i) {
-    pool.emplace_back([&counts, i, seconds] { counts[i] = run_random_walker(seconds, 100 + i); });
-  }
-  for (auto& t : pool) t.join();
-  double all = 0.0;
-  for (const auto& c : counts) all += static_cast<double>(c.steps) / c.seconds;
-  return {{"bench", "walker-steps"},
-          {"steps_per_s_single", static_cast<double>(single.steps) / single.seconds},
-          {"steps_per_s_all", all},
-          {"threads", threads},
-          {"seconds", seconds}};
 }
 
 }  // namespace gaitlab::host

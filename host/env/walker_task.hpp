@@ -4,7 +4,6 @@
 // reset draws a new terrain and push from the task's seed, so the same seed replays the same
 // sequence of episodes.
 #include <cstdint>
-#include <nlohmann/json.hpp>
 #include <vector>
 
 #include "host/env/env.hpp"
@@ -42,9 +41,5 @@ class WalkerTask : public Env {
 
 // Each call builds an independent WalkerTask from its seed (safe to use on its own thread).
 EnvFactory walker_factory(const WalkerTaskConfig& config = {});
-
-// {"bench":"walker-steps","steps_per_s_single":..,"steps_per_s_all":..,"threads":..,"seconds":..}:
-// uniform random actions, resets included; `_all` runs one walker per hardware thread and sums.
-nlohmann::json bench_walker_steps(double seconds);
 
 }  // namespace gaitlab::host

@@ -4,13 +4,11 @@
 #include "host/learn/ars.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <numeric>
 
 #include "host/config/config_fields.hpp"
-#include "host/learn/evaluate.hpp"
 #include "host/learn/rng.hpp"
 #include "host/learn/thread_pool.hpp"
 
@@ -396,72 +394,6 @@ void train_ars(const EnvFactory& factory, const ArsConfig& config, uint64_t seed
       if (agent.iterations() % config.checkpoint_every_iterations == 0) ctx.save(state(), agent.policy());
     }
   }, [&] { ctx.save(state(), agent.policy()); });
-}
-
-// ---------------------------------------------------------------------------------------------
-// Benchmark
-// ---------------------------------------------------------------------------------------------
-
-nlohmann::json bench_ars(const EnvFactory& factory, const ArsConfig& config, const ArsBenchOptions& opts) {
-  if (!(opts.minutes > 0)) throw ConfigError("bench ars-walker: --minutes " + std::to_string(opts.minutes) + " is not > 0");
-  const auto start = std::chrono::steady_clock::now();
-  auto wall_s = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-  const EnvSpec spec = factory(opts.seed)->spec();
-  Ars agent(config, spec.obs_dim, spec.action_dim, opts.seed);
-  WorkerPool pool(opts.threads);
-  // Held-out terrains, the same for every evaluation of the run, so evaluations compare like with like.
-  const uint64_t eval_seed = mix_seed(opts.seed, 0xE7A15EEDull);
-  int64_t episodes = 0;
-  int64_t steps = 0;
-  bool reached = false;
-  EvalSummary best;
-  best.mean_return = -1e300;
-  double best_at = 0.0;
-  auto evaluate = [&] {
-    const ArsPolicy policy(agent.policy());
-    const EvalSummary eval = evaluate_episodes(
-        factory,
-        [&policy] { return [&policy](Env& env, const std::vector<float>& obs) { return env.step(policy.act(obs)); }; },
-        opts.eval_episodes, eval_seed, pool);
-    if (eval.mean_return > best.mean_return) {
-      best = eval;
-      best_at = wall_s();
-    }
-    reached = eval.mean_return >= opts.target;
-    if (opts.progress) {
-      std::fprintf(opts.progress, "ars-walker: iteration %lld episodes %lld eval %.1f +- %.1f (best %.1f) wall %.0f s\n",
-                   static_cast<long long>(agent.iterations()), static_cast<long long>(episodes), eval.mean_return,
-                   eval.std_return, best.mean_return, wall_s());
-      std::fflush(opts.progress);
-    }
-  };
-  int64_t evaluated_at = -1;
-  while (!reached && wall_s() < opts.minutes * 60.0) {
-    const ArsIterationStats it = agent.iterate(factory, pool);
-    episodes += it.episodes;
-    steps += it.steps;
-    const bool promising = config.eval_episodes > 0 && it.eval_return >= opts.target;
-    if (!promising && agent.iterations() % opts.check_every != 0) continue;
-    evaluate();
-    evaluated_at = agent.iterations();
-  }
-  // Out of time: the policy as it ends counts too, so a short budget still reports a real return.
-  if (!reached && evaluated_at != agent.iterations()) evaluate();
-  return {{"bench", "ars-walker"},
-          {"reached", reached},
-          {"eval_return", best.episodes > 0 ? best.mean_return : 0.0},
-          {"eval_std", best.std_return},
-          {"eval_episodes", opts.eval_episodes},
-          {"episodes", episodes},
-          {"iterations", agent.iterations()},
-          {"steps", steps},
-          {"wall_s", reached ? best_at : wall_s()},
-          {"best_at_wall_s", best_at},
-          {"threads", pool.threads()},
-          {"seed", opts.seed},
-          {"minutes", opts.minutes},
-          {"target", opts.target},
-          {"config", to_json(config)}};
 }
 
 }  // namespace gaitlab::host

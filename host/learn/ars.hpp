@@ -3,7 +3,6 @@
 // along random directions. V1 / V2 (running state normalisation) and their -t variants (only the b
 // best directions step). The whole algorithm, config to training loop, is ars.cpp.
 #include <cstdint>
-#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -108,23 +107,5 @@ class ArsPolicy {
 // factory; threads <= 1 evaluates serially (same numbers either way).
 void train_ars(const EnvFactory& factory, const ArsConfig& config, uint64_t seed, TrainContext& ctx, int threads,
                const nlohmann::json* resume = nullptr);
-
-struct ArsBenchOptions {
-  double minutes = 20.0;     // wall-time budget
-  double target = 300.0;     // mean evaluation return that ends the benchmark
-  int eval_episodes = 20;    // episodes of each benchmark evaluation
-  int check_every = 25;      // iterations between evaluations even when no single return hit the target
-  int threads = 1;
-  uint64_t seed = 1;
-  FILE* progress = nullptr;  // a line per evaluation, when set
-};
-
-// `hostd bench ars-walker`: trains with config until a benchmark evaluation (opts.eval_episodes
-// episodes on fixed held-out seeds) has a mean >= opts.target, or opts.minutes pass. An evaluation
-// runs whenever an iteration's own evaluation return reaches the target, and every check_every
-// iterations. {"bench":"ars-walker","reached","eval_return","eval_std","eval_episodes","episodes",
-// "iterations","steps","wall_s","best_at_wall_s","threads","seed","minutes","target","config"}; without
-// reaching the target, eval_return is the best evaluation's mean and episodes/steps/wall_s the totals.
-nlohmann::json bench_ars(const EnvFactory& factory, const ArsConfig& config, const ArsBenchOptions& opts);
 
 }  // namespace gaitlab::host

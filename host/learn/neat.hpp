@@ -1,7 +1,8 @@
 #pragma once
 // NEAT (Stanley & Miikkulainen 2002): genomes of node and connection genes with innovation numbers,
 // speciation by compatibility distance, explicit fitness sharing, stagnation, elitism, crossover and
-// structural mutation. The whole algorithm, config to training loop and XOR benchmark, is neat.cpp.
+// structural mutation. Genomes, their operators and the network are neat_genome.cpp; the population,
+// checkpoints and the training loop neat.cpp; the XOR benchmark bench.cpp.
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -226,15 +227,5 @@ class Neat {
 // per generation; episodes counted as evaluations. Checkpoint and policy per config and at the end.
 void train_neat(const EnvFactory& make_env, const NeatConfig& config, uint64_t seed, TrainContext& ctx,
                 int threads, const nlohmann::json* resume_from = nullptr);
-
-// The paper's XOR: fitness (4 - sum|error|)^2, solved when all four outputs are within 0.5,
-// generations from 1, give up after max_generations (200). Seeds 1..seeds.
-// {"bench":"neat-xor","solved","seeds","generations_median","generations_worst",
-//  "evaluations_median","evaluations_per_s","wall_s"}
-nlohmann::json bench_neat_xor(int seeds, int threads, int max_generations = 200);
-
-// One XOR run; returns the generation (from 1) that produced a solution, or 0 if none.
-int neat_xor_run(const NeatConfig& config, uint64_t seed, int threads, int max_generations,
-                 int64_t* evaluations = nullptr);
 
 }  // namespace gaitlab::host

@@ -52,6 +52,9 @@ inline double uniform01(Rng& rng) {
   return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
 }
 
+// Uniform in [-r, r), from uniform01.
+inline double uniform_symmetric(Rng& rng, double r = 1.0) { return (2.0 * uniform01(rng) - 1.0) * r; }
+
 // Standard normal by Box-Muller (portable, unlike std::normal_distribution).
 inline double standard_normal(Rng& rng) {
   double u1 = uniform01(rng);

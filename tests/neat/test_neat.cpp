@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "host/learn/bench.hpp"
 #include "host/learn/neat.hpp"
 #include "host/learn/thread_pool.hpp"
 

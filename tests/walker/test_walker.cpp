@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "host/env/walker_task.hpp"
+#include "host/learn/bench.hpp"
 #include "sim/walker/walker_model.hpp"
 
 using gaitlab::host::StepResult;
@@ -280,7 +281,7 @@ TEST_CASE("a hand-made gait moves the walker forward and earns positive shaping 
 }
 
 TEST_CASE("bench walker-steps reports single and all-thread step rates") {
-  const auto j = gaitlab::host::bench_walker_steps(0.2);
+  const auto j = gaitlab::host::bench_env_steps("walker-steps", gaitlab::host::walker_factory(), 0.2);
   CHECK(j.at("bench") == "walker-steps");
   CHECK(j.at("steps_per_s_single").get<double>() > 100.0);
   CHECK(j.at("steps_per_s_all").get<double>() > 100.0);
