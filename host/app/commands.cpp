@@ -15,6 +15,7 @@
 #include "host/config/json_file.hpp"
 #include "host/learn/dqn.hpp"
 #include "host/learn/evaluate.hpp"
+#include "host/run/log_keys.hpp"
 #include "host/run/run_dir.hpp"
 
 namespace gaitlab::host {
@@ -296,8 +297,8 @@ int run_train(const TrainArgs& args) {
     std::printf("total_steps: %lld\n", static_cast<long long>(log.back().value("total_steps", 0LL)));
     std::printf("reward_window_first: %.4f\n", log.front().value("reward_window", 0.0));
     std::printf("reward_window_last: %.4f\n", log.back().value("reward_window", 0.0));
-    std::printf("return_first: %.4f\n", log.front().value("episode_return", 0.0));
-    std::printf("return_last: %.4f\n", log.back().value("episode_return", 0.0));
+    std::printf("return_first: %.4f\n", logged_return(log.front(), 0.0));
+    std::printf("return_last: %.4f\n", logged_return(log.back(), 0.0));
   }
   std::printf("policy: %s\n", run->policy_path().c_str());
   if (plotted) std::printf("curve: %s\n", run->curve_path().c_str());

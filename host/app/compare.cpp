@@ -14,6 +14,7 @@
 #include "host/config/config_error.hpp"
 #include "host/learn/rng.hpp"
 #include "host/run/run_context.hpp"
+#include "host/run/log_keys.hpp"
 #include "host/run/run_dir.hpp"
 
 namespace gaitlab::host {
@@ -27,7 +28,7 @@ RunOutcome outcome_from_log(const std::vector<nlohmann::json>& log, double thres
     o.falls += line.value("falls", int64_t{0});
     o.steps = line.value("total_steps", o.steps);
     o.wall_s = line.value("wall_s", o.wall_s);
-    if (!o.reached && line.value("episode_return", -1e300) >= threshold) {
+    if (!o.reached && logged_return(line, -1e300) >= threshold) {
       o.reached = true;
       o.episodes_to_threshold = o.episodes;
       o.wall_s_to_threshold = o.wall_s;
@@ -132,7 +133,7 @@ bool plot_compare(const fs::path& dir, const std::vector<std::string>& learners,
       while (std::getline(in, line)) {
         try {
           const auto j = nlohmann::json::parse(line);
-          out << j.value("total_steps", 0LL) << ' ' << j.value("episode_return", 0.0) << '\n';
+          out << j.value("total_steps", 0LL) << ' ' << logged_return(j, 0.0) << '\n';
         } catch (const nlohmann::json::exception&) {
         }
       }

@@ -27,7 +27,7 @@ struct RunOutcome {
 };
 
 // Reads the totals and the first crossing of `threshold` from log.jsonl lines (as RunContext writes
-// them: rollouts, falls, total_steps, wall_s, episode_return).
+// them: rollouts, falls, total_steps, wall_s, charts/episodic_return — or an older log's episode_return).
 RunOutcome outcome_from_log(const std::vector<nlohmann::json>& log, double threshold);
 
 // compare.md: one row per learner (mean +- std over seeds of the final evaluation, seeds that

@@ -379,6 +379,8 @@ void train_ars(const EnvFactory& factory, const ArsConfig& config, uint64_t seed
       stats.episode_return = config.eval_episodes > 0 ? it.eval_return : it.mean_return;
       stats.steps = it.steps;
       stats.total_steps = total_steps;
+      stats.total_episodes = episodes;
+      stats.generations = agent.iterations();
       stats.reward_window = it.mean_return;
       stats.falls = it.falls;
       stats.rollouts = it.episodes;

@@ -347,6 +347,7 @@ void train_ddpg(Env& env, const DdpgConfig& config, uint64_t seed, TrainContext&
 
       ++episodes;
       stats.total_steps = total_steps;
+      stats.total_episodes = episodes;
       stats.reward_window = stats.steps > 0 ? stats.episode_return / static_cast<double>(stats.steps) : 0.0;
       stats.extra = {{"updates", agent.updates()}};
       if (critic_count > 0) stats.extra["losses/qf_loss"] = critic_loss_sum / static_cast<double>(critic_count);

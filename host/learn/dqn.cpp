@@ -363,6 +363,7 @@ void train_dqn(Env& env, const DqnConfig& config, uint64_t seed, TrainContext& c
 
       ++episodes;
       stats.total_steps = total_steps;
+      stats.total_episodes = episodes;
       double window_sum = 0.0;
       for (double r : window) window_sum += r;
       stats.reward_window = window.empty() ? 0.0 : window_sum / static_cast<double>(window.size());

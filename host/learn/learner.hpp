@@ -15,10 +15,12 @@ struct EpisodeStats {
   double episode_return = 0.0;
   int64_t steps = 0;           // steps in this episode
   int64_t total_steps = 0;     // steps since the start of the run (resumes included)
+  int64_t total_episodes = 0;  // episodes since the start of the run (resumes included): what --episodes counts
+  int64_t generations = 0;     // population learners' generations / iterations so far (resumes included); else 0
   double reward_window = 0.0;  // mean of the last `window` rewards (seed 002: 1000)
   int64_t falls = 0;           // steps in this episode with tilt beyond the threshold
   int64_t rollouts = 1;        // episodes this record covers: 1, or a population learner's whole generation
-  nlohmann::json extra;        // learner-specific metrics, e.g. {"losses/td_loss": 0.01}
+  nlohmann::json extra;        // learner-specific metrics under CleanRL's prefixes, e.g. {"losses/td_loss": 0.01}
 };
 
 // The reward a learner trains on: clipped to [-clip, clip], or untouched when clip is 0. On the walker

@@ -437,6 +437,8 @@ void train_neat(const EnvFactory& make_env, const NeatConfig& config, uint64_t s
       es.episode_return = g.best_fitness;
       es.steps = generation_steps;
       es.total_steps = total_steps;
+      es.total_episodes = episodes;
+      es.generations = g.generation;
       es.falls = generation_falls;
       es.rollouts = static_cast<int64_t>(pop);
       es.extra = {{"generation", g.generation},     {"best", g.best_fitness},

@@ -3,9 +3,13 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cstring>
+
+#include "host/run/log_keys.hpp"
 
 namespace gaitlab::host {
 
@@ -48,16 +52,45 @@ void install_stop_handlers() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
-RunContext::RunContext(RunDir& run, const Budget& budget, FILE* progress_out)
+double steady_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double budget_spent(const Budget& b, int64_t total_steps, int64_t episodes, int64_t generations, double wall_s) {
+  double spent = 0.0;
+  auto share = [&spent](double done, double limit) {
+    if (limit > 0) spent = std::max(spent, done / limit);
+  };
+  share(static_cast<double>(total_steps), static_cast<double>(b.steps));
+  share(static_cast<double>(episodes), static_cast<double>(b.episodes));
+  share(static_cast<double>(generations), static_cast<double>(b.generations));
+  share(wall_s, b.minutes * 60.0);
+  return std::clamp(spent, 0.0, 1.0);
+}
+
+std::string progress_bar(const Budget& budget, const EpisodeStats& s, double wall_s) {
+  const double frac = budget_spent(budget, s.total_steps, s.total_episodes, s.generations, wall_s);
+  constexpr int kWidth = 30;
+  const int filled = static_cast<int>(frac * kWidth);
+  const bool population = s.generations > 0;
+  char line[256];
+  std::snprintf(line, sizeof line, "\r[%.*s%*s] %3.0f%%  %s %lld  steps %lld  return %8.2f  window %+.4f ", filled,
+                "##############################", kWidth - filled, "", frac * 100.0,
+                population ? "generation" : "episode",
+                static_cast<long long>(population ? s.generations : s.episode), static_cast<long long>(s.total_steps),
+                s.episode_return, s.reward_window);
+  return line;
+}
+
+RunContext::RunContext(RunDir& run, const Budget& budget, FILE* progress_out, SecondsClock clock)
     : run_(run),
       budget_(budget),
       out_(progress_out),
       tty_(progress_out && ::isatty(::fileno(progress_out))),
-      start_(std::chrono::steady_clock::now()) {}
+      clock_(std::move(clock)),
+      start_s_(clock_()) {}
 
-double RunContext::wall_s() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-}
+double RunContext::wall_s() const { return clock_() - start_s_; }
 
 bool RunContext::should_stop(int64_t total_steps, int64_t episodes) const {
   if (stop_requested().load()) {
@@ -84,14 +117,19 @@ bool RunContext::should_stop(int64_t total_steps, int64_t episodes, int64_t gene
 }
 
 void RunContext::on_episode(const EpisodeStats& s) {
+  const double wall = wall_s();
+  if (episodes_logged_ == 0) steps_before_ = s.total_steps - s.steps;
+  const double own_steps = static_cast<double>(s.total_steps - steps_before_);
   nlohmann::json line = {{"episode", s.episode},
-                         {"episode_return", s.episode_return},
-                         {"steps", s.steps},
+                         {log_key::kEpisodicReturn, s.episode_return},
+                         {log_key::kEpisodicLength,
+                          static_cast<double>(s.steps) / static_cast<double>(std::max<int64_t>(1, s.rollouts))},
                          {"total_steps", s.total_steps},
                          {"reward_window", s.reward_window},
                          {"falls", s.falls},
                          {"rollouts", s.rollouts},
-                         {"wall_s", wall_s()}};
+                         {"wall_s", wall},
+                         {log_key::kSps, wall > 0.0 ? own_steps / wall : 0.0}};
   if (s.extra.is_object()) line.update(s.extra);
   run_.append_log(line);
   if (episodes_logged_ == 0) first_ = s;
@@ -99,21 +137,11 @@ void RunContext::on_episode(const EpisodeStats& s) {
   ++episodes_logged_;
   if (!out_) return;
   if (tty_) {
-    // One redrawn line: a bar over the step budget when there is one.
-    double frac = 0.0;
-    if (budget_.steps > 0) frac = static_cast<double>(s.total_steps) / static_cast<double>(budget_.steps);
-    else if (budget_.episodes > 0) frac = static_cast<double>(s.episode + 1) / static_cast<double>(budget_.episodes);
-    frac = std::min(frac, 1.0);
-    const int width = 30;
-    const int filled = static_cast<int>(frac * width);
-    std::fprintf(out_, "\r[%.*s%*s] %3.0f%%  episode %lld  steps %lld  return %8.2f  window %+.4f ", filled,
-                 "##############################", width - filled, "", frac * 100.0,
-                 static_cast<long long>(s.episode), static_cast<long long>(s.total_steps), s.episode_return,
-                 s.reward_window);
+    std::fputs(progress_bar(budget_, s, wall).c_str(), out_);
   } else {
     std::fprintf(out_, "episode %lld steps %lld return %.3f reward_window %.4f falls %lld wall_s %.1f\n",
                  static_cast<long long>(s.episode), static_cast<long long>(s.total_steps), s.episode_return,
-                 s.reward_window, static_cast<long long>(s.falls), wall_s());
+                 s.reward_window, static_cast<long long>(s.falls), wall);
   }
   std::fflush(out_);
 }

@@ -2,10 +2,11 @@
 // The TrainContext a learner's loop runs inside: budget, Ctrl-C, log.jsonl, checkpoints, policy, and
 // the progress display (a bar on a terminal, plain lines when piped).
 #include <atomic>
-#include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <stdexcept>
+#include <string>
 
 #include "host/learn/learner.hpp"
 #include "host/run/run_dir.hpp"
@@ -18,6 +19,19 @@ struct Budget {
   int64_t generations = 0;  // population learners' generations / iterations; 0 = no limit
   double minutes = 0;       // 0 = no limit
 };
+
+// How much of the budget a run has spent, 0 to 1: the largest share of any limit that is set (the
+// first one spent stops the run), 0 when none is.
+double budget_spent(const Budget& budget, int64_t total_steps, int64_t episodes, int64_t generations,
+                    double wall_s);
+
+// The terminal's one redrawn line: a 30-column bar over budget_spent, the episode (or the generation
+// of a population learner), steps, return and reward window.
+std::string progress_bar(const Budget& budget, const EpisodeStats& stats, double wall_s);
+
+// Seconds on a monotonic clock. RunContext reads time only through one, so tests can drive it.
+using SecondsClock = std::function<double()>;
+double steady_seconds();
 
 // Set by the SIGINT/SIGTERM handler; the loop notices it between steps, checkpoints and returns.
 std::atomic<bool>& stop_requested();
@@ -34,7 +48,7 @@ class Interrupted : public std::runtime_error {
 
 class RunContext : public TrainContext {
  public:
-  RunContext(RunDir& run, const Budget& budget, FILE* progress_out);
+  RunContext(RunDir& run, const Budget& budget, FILE* progress_out, SecondsClock clock = steady_seconds);
   bool should_stop(int64_t total_steps, int64_t episodes) const override;
   bool should_stop(int64_t total_steps, int64_t episodes, int64_t generations) const override;
   void on_episode(const EpisodeStats& stats) override;
@@ -58,7 +72,9 @@ class RunContext : public TrainContext {
   Budget budget_;
   FILE* out_;
   bool tty_;
-  std::chrono::steady_clock::time_point start_;
+  SecondsClock clock_;
+  double start_s_;
+  int64_t steps_before_ = 0;  // total_steps when this process started: a resume's are not its own
   mutable const char* stop_reason_ = "";
   int64_t episodes_logged_ = 0;
   EpisodeStats first_;

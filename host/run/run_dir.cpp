@@ -15,6 +15,7 @@
 
 #include "host/config/config_error.hpp"
 #include "host/config/json_file.hpp"
+#include "host/run/log_keys.hpp"
 
 namespace gaitlab::host {
 
@@ -258,7 +259,7 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
       try {
         const auto j = nlohmann::json::parse(line);
         out << j.value("episode", 0) << ' ' << j.value("reward_window", 0.0) << ' '
-            << j.value("episode_return", 0.0) << '\n';
+            << logged_return(j, 0.0) << '\n';
       } catch (const nlohmann::json::exception&) {
       }
     }

@@ -98,7 +98,7 @@ class RunDir {
   int64_t log_lines_ = 0;
 };
 
-// Plots reward_window and episode_return against the episode index with gnuplot. Returns false (and
+// Plots reward_window and the episodic return against the episode index with gnuplot. Returns false (and
 // leaves no half-written png) when gnuplot is missing or fails; `error` then says why. Throws
 // std::runtime_error when the table gnuplot reads cannot be written.
 bool plot_curve(const std::filesystem::path& log_jsonl, const std::filesystem::path& png,

@@ -294,6 +294,10 @@ TEST_CASE("ars training resumed from a checkpoint continues exactly like an unin
   REQUIRE(second.reports.size() == 3);
   CHECK(second.reports.back().episode_return == whole.reports.back().episode_return);
   CHECK(second.reports.back().total_steps == whole.reports.back().total_steps);
+  // The counts a budget and the progress bar follow, resume included.
+  CHECK(second.reports.back().generations == 6);
+  CHECK(second.reports.back().total_episodes == whole.reports.back().total_episodes);
+  CHECK(whole.reports.back().total_episodes == whole.reports.back().extra.at("episodes"));
   CHECK(second.policy == whole.policy);
   CHECK(whole.reports[0].extra.contains("ars/sigma_r"));
 
@@ -343,6 +347,8 @@ TEST_CASE("ddpg improves the return of the integrator within a tiny budget") {
   REQUIRE(!ctx.reports.empty());
   CHECK(ctx.reports.back().extra.contains("losses/qf_loss"));
   CHECK(ctx.reports.back().extra.contains("losses/actor_loss"));
+  CHECK(ctx.reports.back().total_episodes == static_cast<int64_t>(ctx.reports.size()));
+  CHECK(ctx.reports.back().generations == 0);
 }
 
 TEST_CASE("ddpg with the same seed gives the same first updates") {

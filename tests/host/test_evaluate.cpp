@@ -127,9 +127,9 @@ TEST_CASE("actor_from_policy names the learner or the sizes that do not fit") {
 
 TEST_CASE("a run's outcome comes from its log: totals and the first crossing of the threshold") {
   const std::vector<nlohmann::json> log = {
-      {{"episode_return", 10.0}, {"rollouts", 33}, {"falls", 5}, {"total_steps", 1000}, {"wall_s", 1.0}},
-      {{"episode_return", 310.0}, {"rollouts", 33}, {"falls", 2}, {"total_steps", 2000}, {"wall_s", 2.5}},
-      {{"episode_return", 320.0}, {"rollouts", 33}, {"falls", 0}, {"total_steps", 3000}, {"wall_s", 4.0}},
+      {{"charts/episodic_return", 10.0}, {"rollouts", 33}, {"falls", 5}, {"total_steps", 1000}, {"wall_s", 1.0}},
+      {{"charts/episodic_return", 310.0}, {"rollouts", 33}, {"falls", 2}, {"total_steps", 2000}, {"wall_s", 2.5}},
+      {{"charts/episodic_return", 320.0}, {"rollouts", 33}, {"falls", 0}, {"total_steps", 3000}, {"wall_s", 4.0}},
   };
   const RunOutcome o = outcome_from_log(log, 300.0);
   CHECK(o.episodes == 99);
@@ -139,10 +139,13 @@ TEST_CASE("a run's outcome comes from its log: totals and the first crossing of 
   CHECK(o.reached);
   CHECK(o.episodes_to_threshold == 66);
   CHECK(o.wall_s_to_threshold == 2.5);
-  // Lines without "rollouts" (older logs) count one episode each.
+  // Older logs: lines without "rollouts" count one episode each, and the return was "episode_return".
   const RunOutcome never = outcome_from_log({{{"episode_return", 1.0}}, {{"episode_return", 2.0}}}, 300.0);
   CHECK(never.episodes == 2);
   CHECK_FALSE(never.reached);
+  const RunOutcome old = outcome_from_log({{{"episode_return", 1.0}}, {{"episode_return", 301.0}}}, 300.0);
+  CHECK(old.reached);
+  CHECK(old.episodes_to_threshold == 2);
 
   RunOutcome a = o;
   a.learner = "ars";

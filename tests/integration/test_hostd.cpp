@@ -85,7 +85,8 @@ TEST_CASE("a short training run over the emulator's pty writes a complete run di
   CHECK(fs::exists(*dir / "curve.png"));
   const auto log = read_jsonl(*dir / "log.jsonl");
   REQUIRE(log.size() >= 2);
-  for (const char* key : {"episode", "episode_return", "steps", "reward_window", "wall_s"}) {
+  for (const char* key : {"episode", "charts/episodic_return", "charts/episodic_length", "charts/SPS", "reward_window",
+                          "wall_s", "losses/td_loss"}) {
     CHECK(log.back().contains(key));
   }
   CHECK(log.back()["total_steps"].get<int>() >= 400);
@@ -298,7 +299,8 @@ TEST_CASE("every learner trains on the walker in-process, leaves a policy and a 
     const bool population = extra[1] == "neat" || extra[1] == "ars";
     if (population) CHECK(log.size() == 2);  // one line per generation / iteration
     REQUIRE_FALSE(log.empty());
-    CHECK(log.back().contains("episode_return"));
+    CHECK(log.back().contains("charts/episodic_return"));
+    CHECK(log.back()["charts/SPS"].get<double>() > 0.0);  // every learner's speed, under CleanRL's name
     CHECK(log.back()["rollouts"].get<int>() == (extra[1] == "neat" ? 150 : extra[1] == "ars" ? 33 : 1));
     const auto policy = nlohmann::json::parse(std::ifstream(*run / "policy.json"));
     CHECK(policy["learner"] == extra[1]);

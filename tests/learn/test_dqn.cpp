@@ -168,6 +168,7 @@ TEST_CASE("dqn learns the paying action of each bandit state", "[dqn]") {
     // T = 1 with a Q gap of 1 picks the paying action with p = e/(1+e) = 0.73.
     CHECK(ctx.episodes.back().reward_window > (exploration == "softmax" ? 0.62 : 0.85));
     CHECK(ctx.episodes.back().extra.contains("losses/td_loss"));
+    CHECK(ctx.episodes.back().total_episodes == static_cast<int64_t>(ctx.episodes.size()));
     }
   }
 }

@@ -382,6 +382,8 @@ TEST_CASE("train_neat reports once per generation, saves a policy and resumes it
   REQUIRE(whole.episodes.size() == 6);
   CHECK(whole.episodes.back().extra.at("generation") == 6);
   CHECK(whole.episodes.back().total_steps == 6 * 20 * 20);
+  CHECK(whole.episodes.back().generations == 6);  // what --generations and the progress bar count
+  CHECK(whole.episodes.back().total_episodes == 6 * 20);
   CHECK(whole.policy.at("learner") == "neat");
   gh::NeatNetwork net = gh::NeatNetwork::from_policy(whole.policy);
   CHECK(net.input_count() == 1);
@@ -393,6 +395,7 @@ TEST_CASE("train_neat reports once per generation, saves a policy and resumes it
   const nlohmann::json saved = nlohmann::json::parse(first.checkpoint.dump());
   gh::train_neat(factory, config, 3, second, 1, &saved);
   REQUIRE(second.episodes.size() == 3);
+  CHECK(second.episodes.back().generations == 6);
   for (size_t i = 0; i < 3; ++i) {
     CHECK(second.episodes[i].episode_return == whole.episodes[i + 3].episode_return);
     CHECK(second.episodes[i].extra == whole.episodes[i + 3].extra);
