@@ -65,24 +65,7 @@ const ConfigFields<DdpgConfig>& ddpg_fields() {
 
 DdpgConfig ddpg_config_from_json(const nlohmann::json& j, DdpgConfig base) { return ddpg_fields().apply(j, base); }
 
-nlohmann::json to_json(const DdpgConfig& c) {
-  return {{"actor_hidden", c.actor_hidden},
-          {"critic_hidden", c.critic_hidden},
-          {"actor_learning_rate", c.actor_learning_rate},
-          {"critic_learning_rate", c.critic_learning_rate},
-          {"gamma", c.gamma},
-          {"tau", c.tau},
-          {"batch_size", c.batch_size},
-          {"buffer_size", c.buffer_size},
-          {"learning_starts", c.learning_starts},
-          {"policy_frequency", c.policy_frequency},
-          {"noise", c.noise},
-          {"noise_std", c.noise_std},
-          {"ou_theta", c.ou_theta},
-          {"ou_dt", c.ou_dt},
-          {"reward_clip", c.reward_clip},
-          {"checkpoint_every_episodes", c.checkpoint_every_episodes}};
-}
+nlohmann::json to_json(const DdpgConfig& c) { return ddpg_fields().to_json(c); }
 
 // ---------------------------------------------------------------------------------------------
 // The agent
@@ -364,6 +347,7 @@ void train_ddpg(Env& env, const DdpgConfig& config, uint64_t seed, TrainContext&
 
       ++episodes;
       stats.total_steps = total_steps;
+      stats.total_episodes = episodes;
       stats.reward_window = stats.steps > 0 ? stats.episode_return / static_cast<double>(stats.steps) : 0.0;
       stats.extra = {{"updates", agent.updates()}};
       if (critic_count > 0) stats.extra["losses/qf_loss"] = critic_loss_sum / static_cast<double>(critic_count);
