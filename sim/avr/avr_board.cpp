@@ -61,13 +61,6 @@ constexpr avr_io_addr_t kMcusrAddress = 0x54;
 constexpr uint8_t kWdrf = 1 << 3;
 constexpr uint64_t kRxLostEventCycles = 16000000 / 10;
 
-int phase_of(uint8_t pattern) {
-  for (int i = 0; i < 8; ++i) {
-    if (pins::kHalfStepSequence[i] == pattern) return i;
-  }
-  return -1;
-}
-
 // simavr's default sleep callback usleeps in real time; the harness paces itself instead.
 void no_sleep(avr_t*, avr_cycle_count_t) {}
 
@@ -351,7 +344,7 @@ void AvrBoard::decode_joint(int joint, uint8_t pattern) {
       check_link_timeout();
     }
   } else {
-    const int phase = phase_of(pattern);
+    const int phase = Stepper28byj48::phase_of(pattern);
     if (phase < 0) {
       // Not a half-step pattern at all (two opposite coils, three coils...): the rotor's position
       // is undefined, so it keeps the last valid one.

@@ -5,8 +5,8 @@
 // cannot tell it from hardware.
 //
 // Timing.
-//   LOCKSTEP (default): physics steps only while a command executes (plus, on the Mega, a fixed
-//     20 ms settle before the sample), as fast as the CPU allows, whatever the wall time; so the sequence
+//   LOCKSTEP (default): physics steps only while a command executes (on the Mega: until the
+//     firmware's StepperBank arrives), as fast as the CPU allows, whatever the wall time; so the sequence
 //     of samples is a pure function of the seed and the commands. While idle the physics is frozen
 //     and the sim clock advances by the wall time passed to advance(), so heartbeats flow and the
 //     watchdog fires when the host is silent.

@@ -1,11 +1,29 @@
 #include "sim/emu/sim_hal.hpp"
 
 #include <algorithm>
-#include <cstdlib>
+#include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace gaitlab::sim {
 
-MegaSimHal::MegaSimHal(MegaModel& model, double settle_s) : model_(model), settle_s_(settle_s) {}
+namespace {
+
+uint32_t whole_ticks_per_step(double dt_s) {
+  const double ticks = dt_s * mega::StepperBank::kTickHz;
+  const double whole = std::round(ticks);
+  if (whole < 1.0 || std::abs(ticks - whole) > 1e-9) {
+    throw std::invalid_argument("MegaSimHal: physics dt " + std::to_string(dt_s) + " s is not a whole number of " +
+                                std::to_string(mega::StepperBank::kTickHz) + " Hz stepper ticks");
+  }
+  return static_cast<uint32_t>(whole);
+}
+
+}  // namespace
+
+MegaSimHal::MegaSimHal(MegaModel& model) : model_(model), ticks_per_step_(whole_ticks_per_step(model.dt())) {
+  write_coils();
+}
 
 size_t SimHalBase::serial_read(uint8_t* buf, size_t cap) {
   const size_t n = std::min(cap, from_host_.size());
@@ -20,37 +38,25 @@ size_t SimHalBase::serial_write(const uint8_t* data, size_t len) {
 }
 
 void MegaSimHal::joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) {
-  int16_t t[MegaModel::kJoints];
-  int16_t now[MegaModel::kJoints];
-  model_.positions(now);
-  double rates[MegaModel::kJoints];
-  for (int i = 0; i < MegaModel::kJoints; ++i) {
-    t[i] = i < count ? targets[i] : now[i];
-    rates[i] = 0.0;  // the rate limit
-    // A duration longer than the rate-limited move spreads the move over it: each joint gets the
-    // rate that makes it arrive at the end (the ramp adds a few ms).
-    const int distance = std::abs(t[i] - now[i]);
-    if (duration_ms > 0 && distance > 0) {
-      const double rate = distance / (duration_ms / 1000.0);
-      if (rate < model_.step_rate()) rates[i] = rate;
-    }
-  }
-  model_.set_targets(t, rates);
-  moving_ = true;
-  settle_left_s_ = settle_s_;
+  // In lockstep the bank is frozen between commands, but on the board a command reaches it no
+  // sooner than the last sample has left and the command has come in (>= 2.6 ms at 250 000 baud):
+  // the bank has ticked since its arrival, and its first idle tick released the coils. A move
+  // planned on the arrival tick instead ramps differently (232 ticks for 10 steps, not 248).
+  if (!bank_.busy() && bank_.tick()) write_coils();
+  bank_.move(targets, count, duration_ms);
 }
 
-bool MegaSimHal::joints_busy() { return moving_; }
+bool MegaSimHal::joints_busy() { return bank_.busy(); }
 
 void MegaSimHal::joints_read(int16_t* positions, uint8_t count) {
-  int16_t p[MegaModel::kJoints];
-  model_.positions(p);
-  for (uint8_t i = 0; i < count; ++i) positions[i] = i < MegaModel::kJoints ? p[i] : 0;
+  const uint8_t n = std::min<uint8_t>(count, mega::kJointCount);
+  bank_.read(positions, n);
+  for (uint8_t i = n; i < count; ++i) positions[i] = 0;
 }
 
 void MegaSimHal::joints_stop() {
-  model_.release();
-  moving_ = false;
+  bank_.stop();
+  write_coils();  // now, not at the next tick: the e-stop / link-loss path, as on the board
 }
 
 bool MegaSimHal::accel_read(int16_t raw[3]) {
@@ -59,11 +65,13 @@ bool MegaSimHal::accel_read(int16_t raw[3]) {
 }
 
 bool MegaSimHal::apply_config(proto::ConfigKey key, int32_t value) {
-  switch (key) {
-    case proto::ConfigKey::StepRateHz: model_.set_step_rate(value); return true;
-    case proto::ConfigKey::HoldCoils: hold_coils_ = value != 0; return true;
-    default: return true;
-  }
+  if (key == proto::ConfigKey::StepRateHz) return bank_.set_rate_limit(value);
+  if (key == proto::ConfigKey::HoldCoils) bank_.set_hold(value != 0);
+  return true;
+}
+
+void MegaSimHal::write_coils() {
+  for (uint8_t j = 0; j < mega::kJointCount; ++j) (void)model_.drive_coils(j, bank_.coils(j));
 }
 
 void SimHalBase::on_event(node::Event event, uint16_t detail) {
@@ -80,16 +88,13 @@ size_t SimHalBase::take_for_host(uint8_t* out, size_t cap) {
 }
 
 void MegaSimHal::step_physics() {
+  // The bank's ticks land inside the step the physics then integrates: a coil change is seen at
+  // most one step (1 ms) late, and a move ends on the step boundary after the bank's last tick.
+  for (uint32_t t = 0; t < ticks_per_step_; ++t) {
+    if (bank_.tick()) write_coils();
+  }
   model_.step();
   now_us_ += static_cast<uint64_t>(model_.dt() * 1e6 + 0.5);
-  if (moving_ && !model_.busy()) {
-    settle_left_s_ -= model_.dt();
-    if (settle_left_s_ <= 0.0) {
-      moving_ = false;
-      // The firmware releases the coils when idle unless HOLD_COILS is set; the gearbox holds.
-      if (!hold_coils_) model_.release();
-    }
-  }
 }
 
 node::BoardInfo MegaSimHal::board_info() const {

@@ -1,7 +1,7 @@
 #pragma once
 // The node's HAL on a simulated board. SimHalBase is what every robot shares: a microsecond clock
 // the emulator advances, byte queues in both directions, the event callback. Each robot adds its
-// joints and sensor over its physics model: MegaSimHal (steppers + ADXL345 on a MegaModel) here,
+// joints and sensor over its physics model: MegaSimHal (StepperBank + ADXL345 on a MegaModel) here,
 // BratSimHal (SSC-32-timed servos + MPU6050 on a BratModel) in brat_sim_hal.hpp. It is the
 // emulator's only link to the node, the same interface the real boards implement.
 #include <cstdint>
@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "firmware/core/hal.hpp"
+#include "firmware/mega/stepper_bank.hpp"
 #include "sim/mega/mega_model.hpp"
 
 namespace gaitlab::sim {
@@ -49,12 +50,16 @@ class SimHalBase : public node::Hal {
   EventCallback on_event_;
 };
 
+// The Mega's joints are the firmware's own StepperBank (firmware/mega/stepper_bank.hpp), ticked at
+// its real rate (StepperBank::kTickHz) in simulated time, its coil outputs driving the model's
+// rotors: a move takes here the time it takes on the board, to the physics step (1 ms), and the
+// node's sample is taken when the bank arrives, as on the board (no settle of the emulator's own).
 class MegaSimHal final : public SimHalBase {
  public:
-  // settle_s: how long joints_busy() stays true after the steppers stop, so the sample the node
-  // takes at the end of a command sees the body after the move's transient, at a fixed delay.
-  explicit MegaSimHal(MegaModel& model, double settle_s = 0.02);
+  // Throws std::invalid_argument when the model's dt is not a whole number of bank ticks.
+  explicit MegaSimHal(MegaModel& model);
 
+  // As firmware/mega/avr_board.cpp's MegaHal, without its interrupt masking.
   void joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) override;
   bool joints_busy() override;
   void joints_read(int16_t* positions, uint8_t count) override;
@@ -62,19 +67,19 @@ class MegaSimHal final : public SimHalBase {
   bool accel_read(int16_t raw[3]) override;
   bool apply_config(proto::ConfigKey key, int32_t value) override;
 
-  // One physics step of the model; also runs the settle timer and releases idle coils.
+  // The bank's ticks of one physics step (its coils into the model), then the step.
   void step_physics() override;
   double dt_s() const override { return model_.dt(); }
   uint64_t physics_steps() const override { return model_.step_count(); }
   node::BoardInfo board_info() const override;
-  bool hold_coils() const { return hold_coils_; }
+  const mega::StepperBank& steppers() const { return bank_; }
 
  private:
+  void write_coils();
+
   MegaModel& model_;
-  double settle_s_;
-  double settle_left_s_ = 0.0;
-  bool moving_ = false;  // a joints_move is travelling or settling
-  bool hold_coils_ = false;
+  mega::StepperBank bank_;
+  uint32_t ticks_per_step_;
 };
 
 }  // namespace gaitlab::sim

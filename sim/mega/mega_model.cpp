@@ -136,7 +136,6 @@ MegaModel::MegaModel(const MegaParams& params, uint64_t seed)
     }
   }
 
-  for (auto& s : steppers_) s = Stepper28byj48(p.step_rate_steps_per_s, p.step_ramp_s);
   const double at_rest[3] = {0.0, 0.0, p.gravity_mps2};  // body frame, before the sensor mapping
   const double sensor[3] = {at_rest[2], -at_rest[1], at_rest[0]};
   accel_.reset(sensor);
@@ -147,8 +146,7 @@ void MegaModel::settle() {
   // The assembled model starts with every contact at zero depth; the first steps load the contacts
   // and kick the hanging body into a slow swing. Settle it with the coils holding and heavy damping,
   // then start the clock at zero with the coils off, as a freshly powered board has them.
-  const int16_t zero[kJoints] = {0, 0, 0, 0, 0, 0};
-  set_targets(zero);
+  for (auto& s : steppers_) s.force_coil_state(0, true, false);
   dWorldSetAngularDamping(ode_->world, 0.2);
   dWorldSetLinearDamping(ode_->world, 0.2);
   const int settle_steps = static_cast<int>(std::lround(params_.settle_s / params_.dt_s));
@@ -162,39 +160,21 @@ void MegaModel::settle() {
 
 MegaModel::~MegaModel() = default;
 
-void MegaModel::set_targets(const int16_t steps[kJoints]) {
-  const double rates[kJoints] = {0, 0, 0, 0, 0, 0};
-  set_targets(steps, rates);
-}
-
-void MegaModel::set_targets(const int16_t steps[kJoints], const double rate_steps_per_s[kJoints]) {
-  for (int i = 0; i < kJoints; ++i) {
-    const int16_t t = std::clamp(steps[i], kJointLimits[i].min_steps, kJointLimits[i].max_steps);
-    steppers_[i].set_target(t, rate_steps_per_s[i]);
-  }
-}
-
-void MegaModel::set_step_rate(double steps_per_s) {
-  params_.step_rate_steps_per_s = std::max(steps_per_s, 1.0);
-  for (auto& s : steppers_) s.set_max_rate(params_.step_rate_steps_per_s);
-}
-
-double MegaModel::step_rate() const { return params_.step_rate_steps_per_s; }
-
-bool MegaModel::busy() const {
-  return std::any_of(std::begin(steppers_), std::end(steppers_), [](const auto& s) { return s.busy(); });
+bool MegaModel::drive_coils(int i, uint8_t pattern) {
+  if (i < 0 || i >= kJoints) return false;
+  return steppers_[i].drive(pattern, steps_);
 }
 
 bool MegaModel::energised() const {
   return std::any_of(std::begin(steppers_), std::end(steppers_), [](const auto& s) { return s.energised(); });
 }
 
-void MegaModel::positions(int16_t out[kJoints]) const {
-  for (int i = 0; i < kJoints; ++i) out[i] = static_cast<int16_t>(steppers_[i].position_steps());
+int32_t MegaModel::rotor_half_steps(int i) const {
+  return (i >= 0 && i < kJoints) ? steppers_[i].half_steps() : 0;
 }
 
 void MegaModel::release() {
-  for (auto& s : steppers_) s.release();
+  for (auto& s : steppers_) (void)s.drive(0, steps_);
   drive_joints();
 }
 
@@ -207,19 +187,22 @@ void MegaModel::drive_joints() {
   for (int i = 0; i < kJoints; ++i) {
     const Stepper28byj48& s = steppers_[i];
     dJointID h = ode_->hinges[i];
-    if (!s.energised()) {
-      // Coils off: only the gearbox's friction holds the joint, modelled as a zero-speed motor.
-      dJointSetHingeParam(h, dParamVel, 0.0);
-      dJointSetHingeParam(h, dParamFMax, params_.torque_detent_nm);
-      continue;
-    }
-    // The hinge follows the rotor through a stiff servo; feed-forward of the step speed keeps the lag
-    // below a half-step while moving.
+    // The hinge follows the rotor's half-step angle through a stiff servo. No feed-forward: the
+    // coils say where the rotor is, not how fast the firmware means it to go (at 1000 half-steps/s
+    // the hinge trails by about three half-steps and catches up within a few ms of the last step).
     const double error = s.angle_rad() - dJointGetHingeAngle(h);
-    const double vel = std::clamp(params_.servo_gain_per_s * error + s.velocity_rad_s(),
-                                  -kMaxServoSpeedRadS, kMaxServoSpeedRadS);
+    const double vel = std::clamp(params_.servo_gain_per_s * error, -kMaxServoSpeedRadS, kMaxServoSpeedRadS);
     dJointSetHingeParam(h, dParamVel, vel);
-    dJointSetHingeParam(h, dParamFMax, s.busy() ? params_.torque_moving_nm : params_.torque_holding_nm);
+    double torque_nm = params_.torque_holding_nm;
+    if (!s.energised()) {
+      // Coils off: the self-locking gearbox holds the joint against the legs' few mN*m. It holds it
+      // on the rotor: the firmware releases the coils one tick (0.25 ms) after a move's last step,
+      // and the half-step in progress is finished by the rotor's momentum and detent, not dropped.
+      torque_nm = params_.torque_detent_nm;
+    } else if (s.moving(steps_)) {
+      torque_nm = params_.torque_moving_nm;
+    }
+    dJointSetHingeParam(h, dParamFMax, torque_nm);
   }
 }
 
@@ -268,7 +251,6 @@ void MegaModel::update_accel() {
 
 void MegaModel::step() {
   ensure_ode_for_this_thread();  // the thread that steps may not be the one that constructed
-  for (auto& s : steppers_) s.update(params_.dt_s);
   drive_joints();
   dSpaceCollide(ode_->space, this, &Ode::near_callback);
   // QuickStep shuffles its constraint order with ODE's global RNG; reseeding makes each step a pure

@@ -56,9 +56,7 @@ struct MegaParams {
   double contact_soft_erp = 0.2;
   double surface_layer_m = 0.001;
 
-  // Actuators (28BYJ-48 through ULN2003A).
-  double step_rate_steps_per_s = 500.0;  // full steps/s; the firmware's limit, a parameter
-  double step_ramp_s = 0.02;
+  // Actuators (28BYJ-48 through ULN2003A). Their timing is the coils' (drive_coils): no rate here.
   double torque_moving_nm = 0.034;  // rated output torque while stepping (SPEC.md section 6)
   double torque_holding_nm = 0.50;  // energised and idle: the 64:1 gearbox self-locks (README.md)
   double torque_detent_nm = 0.25;   // coils off: back-driving the gearbox takes this much (README.md)
@@ -86,25 +84,24 @@ class MegaModel {
   MegaModel(const MegaModel&) = delete;
   MegaModel& operator=(const MegaModel&) = delete;
 
-  // Absolute targets in full steps, clamped to kJointLimits; energises every motor.
-  void set_targets(const int16_t steps[kJoints]);
-  // Same, with a per-joint rate (full steps/s, <= 0: the limit) to spread a move over a duration.
-  void set_targets(const int16_t steps[kJoints], const double rate_steps_per_s[kJoints]);
-  void set_step_rate(double steps_per_s);
-  double step_rate() const;
+  // The motors move only as their coils are driven, by the firmware's own StepperBank: ticked in
+  // simulated time by the emulator (sim/emu/sim_hal.hpp), or on simavr's pins (sim/avr).
+  // Joint i's ULN2003A inputs IN1..IN4 (bit 0 = IN1; 0 = released), applied from the next step on.
+  // False for a pattern that is not a half step (the rotor keeps its position).
+  bool drive_coils(int i, uint8_t pattern);
+  // Hardware in the loop: joint i's rotor is at `half_steps` (4096 per turn) with its coils on or
+  // off, as sim/avr decoded it from the firmware's pins. `moving`: the firmware is stepping it, so
+  // the motor has its moving torque, not its holding one.
+  void set_coil_state(int i, int32_t half_steps, bool energised, bool moving = false);
+  void release();  // every coil off
 
   void step();  // one physics step of dt()
   double dt() const { return params_.dt_s; }
   double time_s() const { return static_cast<double>(steps_) * params_.dt_s; }
   uint64_t step_count() const { return steps_; }
 
-  bool busy() const;
-  void positions(int16_t out[kJoints]) const;
-  void release();  // coils off
-  // Hardware in the loop: joint i's rotor is at `half_steps` (4096 per turn) with its coils on or
-  // off, as decoded from the real firmware's pins; the model's own stepper timing is bypassed.
-  // `moving`: the firmware is stepping it, so the motor has its moving torque, not its holding one.
-  void set_coil_state(int i, int32_t half_steps, bool energised, bool moving = false);
+  // Ground truth: where joint i's rotor is, in half-steps from the pose the model was built in.
+  int32_t rotor_half_steps(int i) const;
   // Sensor registers of sample `sample_index` (the harness numbers samples by its own clock).
   void accel_raw_at(int16_t out[3], uint64_t sample_index) const { accel_.read_raw(out, sample_index); }
   bool energised() const;

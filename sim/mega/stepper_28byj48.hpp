@@ -1,7 +1,8 @@
 #pragma once
-// A 28BYJ-48 geared stepper behind a ULN2003A, as the firmware drives it: open loop, half-stepping,
-// a rate limit with a short linear ramp (SPEC.md section 6: reliable rates are a few hundred to ~1000
-// half-steps/s unloaded, so ramp and keep the limit a parameter).
+// A 28BYJ-48 geared stepper behind a ULN2003A, as its coils drive it. The motor has no timing of its
+// own: the rotor sits at the half-step its energised coil pattern selects, so every rate, ramp and
+// stop comes from whatever drives the coils (the firmware's StepperBank, in the emulator or on
+// simavr's pins). One ramp, the firmware's, and no second one here.
 #include <cstdint>
 
 namespace gaitlab::sim {
@@ -13,46 +14,38 @@ class Stepper28byj48 {
   static constexpr int kFullStepsPerTurn = 2048;
   static constexpr int kHalfStepsPerTurn = 2 * kFullStepsPerTurn;
 
-  // max_rate in full steps/s; ramp_s is the time to reach max_rate from rest.
-  explicit Stepper28byj48(double max_rate_steps_per_s = 500.0, double ramp_s = 0.02);
+  // Where `pattern` (IN1..IN4, bit 0 = IN1) sits in the half-step sequence, -1 when it is none of
+  // its eight patterns (0, two opposite coils, three coils).
+  static int phase_of(uint8_t pattern);
 
-  // Starts a move to `target_steps` (full steps). rate_steps_per_s <= 0 or above the limit means
-  // "as fast as the limit allows". Energises the coils.
-  void set_target(int32_t target_steps, double rate_steps_per_s = 0.0);
-  void set_max_rate(double max_rate_steps_per_s);
-  double max_rate() const { return max_rate_steps_per_s_; }
+  // The ULN2003A's inputs now, at physics step `now_step`. 0 releases the coils (the gearbox keeps
+  // the shaft where it is). A valid pattern pulls the rotor to the nearest half-step showing that
+  // phase: one step either way while stepping, none when re-energised where it was released.
+  // Returns false for a pattern that is not a half step; the rotor then keeps its position.
+  bool drive(uint8_t pattern, uint64_t now_step);
+  // The HIL's decoder has already counted the steps from simavr's pins: the rotor is at
+  // `half_steps`, and `moving` says whether it is being stepped (moving torque, not holding).
+  void force_coil_state(int32_t half_steps, bool energised, bool moving);
 
-  // Advances the coil sequence by dt_s of time.
-  void update(double dt_s);
-
-  bool busy() const { return half_steps_ != target_half_steps_ || external_moving_; }
   bool energised() const { return energised_; }
-  // De-energises the coils; the position count stays (the gearbox keeps the shaft where it is).
-  void release();
-  // Puts the rotor where external coil drive says it is (hardware in the loop: the real firmware
-  // steps the coils, so this model's own rate limit and ramp are bypassed). `moving` says whether
-  // the external drive is stepping it (the motor then has its moving torque, not its holding one).
-  void force_coil_state(int32_t half_steps, bool energised, bool moving = false);
-
-  // Full steps the firmware has counted (rounded toward the start of the current half-step pair).
-  int32_t position_steps() const;
-  int32_t position_half_steps() const { return half_steps_; }
-  int32_t target_steps() const { return target_half_steps_ / 2; }
+  // Stepped within the last kMovingWindowSteps physics steps: the motor then has its moving
+  // (pull-out) torque rather than the self-locking gearbox's holding torque.
+  bool moving(uint64_t now_step) const;
+  int32_t half_steps() const { return half_steps_; }
   // Output-shaft angle of the current coil state, quantised to half-steps.
   double angle_rad() const;
-  // Current stepping speed of the output shaft (signed).
-  double velocity_rad_s() const;
+
+  // 5 ms at the model's 1 ms step, the gap between two steps at the firmware's ramp start speed
+  // (200 half-steps/s); the HIL (sim/avr) uses the same window on simavr's cycle count.
+  static constexpr uint64_t kMovingWindowSteps = 5;
 
  private:
-  double max_rate_steps_per_s_;
-  double ramp_s_;
-  double move_rate_hs_ = 0.0;  // half-steps/s allowed for the current move
-  double speed_hs_ = 0.0;      // current speed magnitude, half-steps/s
-  double phase_ = 0.0;         // fraction of the next half-step already travelled, 0..1
   int32_t half_steps_ = 0;
-  int32_t target_half_steps_ = 0;
+  int phase_ = 0;  // of the last valid pattern; the rotor's position 0 is phase 0
   bool energised_ = false;
-  bool external_moving_ = false;  // set only by force_coil_state
+  bool forced_moving_ = false;
+  bool stepped_ = false;
+  uint64_t last_step_at_ = 0;
 };
 
 }  // namespace gaitlab::sim

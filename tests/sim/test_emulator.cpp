@@ -1,15 +1,19 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "common/frame.hpp"
+#include "firmware/mega/stepper_bank.hpp"
 #include "sim/emu/emulator.hpp"
 
 namespace proto = gaitlab::proto;
 using gaitlab::sim::EmuOptions;
 using gaitlab::sim::Emulator;
+using gaitlab::mega::StepperBank;
 
 namespace {
 
@@ -65,6 +69,30 @@ proto::JointCommand relative(int joint, int16_t steps) {
   cmd.count = 6;
   cmd.targets[joint] = steps;
   return cmd;
+}
+
+// How long the firmware's StepperBank, on its own and ticked at its real rate, takes from rest to
+// arrive at `targets` (full steps from 0), at `rate` full steps/s. The node (the same code on the
+// board) then ends the command then, or at duration_ms if that is later.
+double bank_move_s(const int16_t targets[6], uint16_t duration_ms = 0,
+                   int32_t rate = StepperBank::kDefaultRateFullStepsPerS) {
+  StepperBank bank;
+  REQUIRE(bank.set_rate_limit(rate));
+  bank.move(targets, 6, duration_ms);
+  long ticks = 0;
+  while (bank.busy() && ticks < 60L * StepperBank::kTickHz) {
+    bank.tick();
+    ++ticks;
+  }
+  return static_cast<double>(ticks) / StepperBank::kTickHz;
+}
+
+// The same move through the emulator, as hostd sends it: from the command to the sample, in
+// simulated time.
+double emulator_move_s(Host& host, const proto::JointCommand& cmd) {
+  const double t0 = host.emu.sim_time_s();
+  run_command(host, cmd);
+  return host.emu.sim_time_s() - t0;
 }
 
 }  // namespace
@@ -142,7 +170,11 @@ TEST_CASE("a relative 10-step command moves the joint and returns one sample") {
   CHECK(sample.positions[1] == 10);
   CHECK((sample.flags & proto::kSampleMoved) != 0);
   CHECK(sample.accel_raw[0] == Approx(256).margin(15));
-  CHECK(emu.mega_model().joint_angle_rad(1) - before == Approx(10 * 2 * 3.14159265358979 / 2048).margin(0.001));
+  // The sample is taken as the firmware's bank arrives: the rotor is there, the hinge a servo lag
+  // (under 1.5 half-steps at the ramp's end speed) behind it.
+  CHECK(emu.mega_model().rotor_half_steps(1) == 20);
+  constexpr double kRadPerHalfStep = 2 * 3.14159265358979 / 4096;
+  CHECK(emu.mega_model().joint_angle_rad(1) - before == Approx(20 * kRadPerHalfStep).margin(1.5 * kRadPerHalfStep));
 }
 
 TEST_CASE("a lockstep command longer than the heartbeat timeout completes without a link fault") {
@@ -259,6 +291,9 @@ TEST_CASE("a pose that tilts the body beyond the board's tilt limit raises FAULT
   // One knee bent by 70 degrees: its foot lifts and the leg's mass swings back (about 14 deg).
   const int16_t pose[6] = {0, -400, 0, 0, 0, 0};
   for (int i = 0; i < 6; ++i) bend.targets[i] = pose[i];
+  // Held 0.4 s past the knee's arrival (0.87 s): the body swings back after the firmware's bank
+  // arrives, and in lockstep the physics runs only while a command does.
+  bend.duration_ms = 1300;
   host.frames.clear();
   host.send(bend);
   emu.advance(0.0);
@@ -269,4 +304,62 @@ TEST_CASE("a pose that tilts the body beyond the board's tilt limit raises FAULT
   bool reported = false;
   for (const auto& e : events) reported |= e["event"] == "fault" && e["code"] == "tilt";
   CHECK(reported);
+}
+
+TEST_CASE("10-, 20- and 100-step moves take the firmware StepperBank's time in the emulator, within 2 %") {
+  // The bank is ticked inside each 1 ms physics step and the node sees the arrival at the step's
+  // end: never earlier than the bank, at most one step later (1.6 % of the shortest move, 62 ms).
+  struct Case {
+    int16_t steps;
+    double bank_s;  // measured once, so a change of the firmware's ramp shows here too
+  };
+  for (const Case c : {Case{10, 0.062}, Case{20, 0.095}, Case{100, 0.274}}) {
+    for (int joint : {1, 5}) {
+      CAPTURE(c.steps, joint);
+      Emulator emu(EmuOptions{});
+      Host host(emu);
+      host.handshake(8);
+      int16_t targets[6] = {0, 0, 0, 0, 0, 0};
+      targets[joint] = c.steps;
+      const double bank_s = bank_move_s(targets);
+      CHECK(bank_s == Approx(c.bank_s).margin(0.0005));
+      const double emu_s = emulator_move_s(host, relative(joint, c.steps));
+      CHECK(std::abs(emu_s - bank_s) <= 0.02 * bank_s);
+      CHECK(emu_s > bank_s - 1e-9);
+      CHECK(emu_s < bank_s + 0.001 + 1e-9);
+      // ...and the way back, from a standstill at the target, takes the same time.
+      const double back_s = emulator_move_s(host, relative(joint, static_cast<int16_t>(-c.steps)));
+      CHECK(std::abs(back_s - bank_s) <= 0.02 * bank_s);
+    }
+  }
+}
+
+TEST_CASE("the emulator's moves keep the firmware's timing at another rate limit, with a duration, and six joints at once") {
+  Emulator emu(EmuOptions{});
+  Host host(emu);
+  host.handshake(9);
+  SECTION("250 full steps/s set over the link") {
+    host.send(proto::ConfigSet{proto::ConfigKey::StepRateHz, 250});
+    host.drain();
+    const int16_t targets[6] = {0, 0, 0, 40, 0, 0};
+    const double bank_s = bank_move_s(targets, 0, 250);
+    CHECK(emulator_move_s(host, relative(3, 40)) == Approx(bank_s).margin(0.001));
+  }
+  SECTION("a 50-step move asked to take 500 ms") {
+    proto::JointCommand cmd = relative(2, 50);
+    cmd.duration_ms = 500;
+    const int16_t targets[6] = {0, 0, 50, 0, 0, 0};
+    const double bank_s = bank_move_s(targets, 500);
+    CHECK(bank_s == Approx(0.5).margin(0.05));
+    CHECK(emulator_move_s(host, cmd) == Approx(std::max(bank_s, 0.5)).margin(0.001));
+  }
+  SECTION("six joints, different distances") {
+    proto::JointCommand cmd{};
+    cmd.mode = proto::CommandMode::AbsoluteSteps;
+    cmd.count = 6;
+    const int16_t targets[6] = {30, -80, 10, 0, 120, -5};
+    for (int i = 0; i < 6; ++i) cmd.targets[i] = targets[i];
+    const double bank_s = bank_move_s(targets);
+    CHECK(emulator_move_s(host, cmd) == Approx(bank_s).margin(0.001));
+  }
 }

@@ -1,34 +1,47 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
 
+#include "firmware/mega/board_pins.hpp"
+#include "sim/emu/sim_hal.hpp"
 #include "sim/mega/mega_model.hpp"
 
 using gaitlab::sim::MegaModel;
 
 namespace {
 
-void run_s(MegaModel& m, double seconds) {
-  const int n = static_cast<int>(std::lround(seconds / m.dt()));
-  for (int i = 0; i < n; ++i) m.step();
-}
+// The model with the firmware's StepperBank driving its coils, as the emulator has it.
+struct Rig {
+  MegaModel model;
+  gaitlab::sim::MegaSimHal hal{model};
 
-// Steps until the move completes; a deadline keeps a stuck stepper from hanging the test.
-double move_and_wait(MegaModel& m, const int16_t targets[MegaModel::kJoints]) {
-  const double t0 = m.time_s();
-  m.set_targets(targets);
-  while (m.busy() && m.time_s() - t0 < 10.0) m.step();
-  return m.time_s() - t0;
-}
+  explicit Rig(uint64_t seed = 1) : model({}, seed) {}
+  void move(const int16_t targets[MegaModel::kJoints], uint16_t duration_ms = 0) {
+    hal.joints_move(targets, MegaModel::kJoints, duration_ms);
+  }
+  // Steps until the bank arrives; a deadline keeps a stuck stepper from hanging the test.
+  double move_and_wait(const int16_t targets[MegaModel::kJoints]) {
+    const double t0 = model.time_s();
+    move(targets);
+    while (hal.joints_busy() && model.time_s() - t0 < 10.0) hal.step_physics();
+    return model.time_s() - t0;
+  }
+  void run_s(double seconds) {
+    const int n = static_cast<int>(std::lround(seconds / model.dt()));
+    for (int i = 0; i < n; ++i) hal.step_physics();
+  }
+  void positions(int16_t out[MegaModel::kJoints]) { hal.joints_read(out, MegaModel::kJoints); }
+};
 
-void mean_accel(MegaModel& m, int samples, double out[3]) {
+void mean_accel(Rig& r, int samples, double out[3]) {
   out[0] = out[1] = out[2] = 0.0;
   for (int i = 0; i < samples; ++i) {
-    m.step();
+    r.hal.step_physics();
     int16_t raw[3];
-    m.accel_raw(raw);
+    r.model.accel_raw(raw);
     for (int k = 0; k < 3; ++k) out[k] += raw[k];
   }
   for (int k = 0; k < 3; ++k) out[k] /= samples;
@@ -39,58 +52,63 @@ constexpr double kRadPerStep = 2.0 * std::numbers::pi / 2048.0;
 }  // namespace
 
 TEST_CASE("the standing robot reads about +1 g on its up axis and about zero on the others") {
-  MegaModel m;
-  run_s(m, 0.5);
+  Rig r;
+  r.run_s(0.5);
   double mean[3];
-  mean_accel(m, 200, mean);
-  const double lsb_per_g = m.params().accel.lsb_per_g;
+  mean_accel(r, 200, mean);
+  const double lsb_per_g = r.model.params().accel.lsb_per_g;
   CHECK(mean[0] / lsb_per_g == Approx(1.0).margin(0.03));
   CHECK(std::abs(mean[1]) / lsb_per_g < 0.05);
   CHECK(std::abs(mean[2]) / lsb_per_g < 0.05);
-  CHECK(m.tilt_rad() < 0.05);
+  CHECK(r.model.tilt_rad() < 0.05);
 }
 
 TEST_CASE("a 10-step command turns the joint's hinge by 10/2048 of a turn") {
   for (int joint = 0; joint < MegaModel::kJoints; ++joint) {
-    MegaModel m;
-    const double before = m.joint_angle_rad(joint);
+    Rig r;
+    const double before = r.model.joint_angle_rad(joint);
     int16_t targets[MegaModel::kJoints] = {0, 0, 0, 0, 0, 0};
     targets[joint] = 10;
-    move_and_wait(m, targets);
-    run_s(m, 0.1);
+    r.move_and_wait(targets);
+    r.run_s(0.1);
     int16_t pos[MegaModel::kJoints];
-    m.positions(pos);
+    r.positions(pos);
     CHECK(pos[joint] == 10);
+    CHECK(r.model.rotor_half_steps(joint) == 20);
     // Tolerance: a quarter of a full step (0.044 deg). The servo holds the hinge on the rotor's
-    // angle with 0.5 N*m against loads of a few mN*m, so the residual is far below a half-step; a
-    // wrong gear ratio (4096 vs 2048) or a missed step would be off by a full step or more.
-    CHECK(m.joint_angle_rad(joint) - before == Approx(10 * kRadPerStep).margin(0.25 * kRadPerStep));
+    // angle against loads of a few mN*m (the coils are off by now: the gearbox's friction holds
+    // it), so the residual is far below a half-step; a wrong gear ratio (4096 vs 2048) or a
+    // missed step would be off by a full step or more.
+    CHECK(r.model.joint_angle_rad(joint) - before == Approx(10 * kRadPerStep).margin(0.25 * kRadPerStep));
   }
 }
 
-TEST_CASE("the step rate limit holds: a 100-step move takes at least 100/rate seconds") {
-  for (double rate : {250.0, 500.0}) {
-    MegaModel m;
-    m.set_step_rate(rate);
-    const int16_t targets[MegaModel::kJoints] = {100, 0, 0, 0, 0, 0};
-    const double took_s = move_and_wait(m, targets);
-    CHECK(!m.busy());
-    CHECK(took_s >= 100.0 / rate);
-    // ...and the ramp is short: not more than 20 % plus the ramp time slower than the limit.
-    CHECK(took_s <= 1.2 * 100.0 / rate + m.params().step_ramp_s);
+TEST_CASE("the hinge follows the rotor while stepping and is on it soon after the last step") {
+  Rig r;
+  const int16_t targets[MegaModel::kJoints] = {0, 100, 0, 0, 0, 0};
+  r.move(targets);
+  double worst_lag_rad = 0.0;
+  while (r.hal.joints_busy()) {
+    r.hal.step_physics();
+    const double rotor = r.model.rotor_half_steps(1) * kRadPerStep / 2.0;
+    worst_lag_rad = std::max(worst_lag_rad, std::abs(rotor - r.model.joint_angle_rad(1)));
   }
+  // 1000 half-steps/s through a 300 /s servo: about 3.3 half-steps behind at cruise.
+  CHECK(worst_lag_rad < 5 * kRadPerStep / 2.0);
+  r.run_s(0.01);
+  CHECK(r.model.joint_angle_rad(1) == Approx(100 * kRadPerStep).margin(0.25 * kRadPerStep));
 }
 
 TEST_CASE("two models with the same seed give identical accel sequences and other seeds differ") {
   auto sequence = [](uint64_t seed) {
-    MegaModel m({}, seed);
+    Rig r(seed);
     std::vector<int16_t> out;
     const int16_t targets[MegaModel::kJoints] = {40, -60, 20, -40, 60, -20};
-    m.set_targets(targets);
+    r.move(targets);
     for (int i = 0; i < 400; ++i) {
-      m.step();
+      r.hal.step_physics();
       int16_t raw[3];
-      m.accel_raw(raw);
+      r.model.accel_raw(raw);
       out.insert(out.end(), raw, raw + 3);
     }
     return out;
@@ -105,78 +123,72 @@ TEST_CASE("two models with the same seed give identical accel sequences and othe
 }
 
 TEST_CASE("asymmetric leg poses tilt the body measurably") {
-  MegaModel m;
-  const int16_t level[MegaModel::kJoints] = {0, 0, 0, 0, 0, 0};
-  move_and_wait(m, level);
-  run_s(m, 0.5);
-  const double pitch_level = m.pitch_rad();
+  Rig r;
+  r.run_s(0.5);
+  const double pitch_level = r.model.pitch_rad();
   double accel_level[3];
-  mean_accel(m, 100, accel_level);
+  mean_accel(r, 100, accel_level);
 
   const int16_t asymmetric[MegaModel::kJoints] = {100, -200, 100, 0, 0, 0};
-  move_and_wait(m, asymmetric);
-  run_s(m, 0.5);
+  r.move_and_wait(asymmetric);
+  r.run_s(0.5);
   double accel_bent[3];
-  mean_accel(m, 100, accel_bent);
+  mean_accel(r, 100, accel_bent);
   // More than 0.5 deg of ground-truth tilt, and the accelerometer sees it on its forward axis
   // (>= 1.5 LSB mean shift, well above the 2 LSB / sqrt(100) noise of the mean).
-  CHECK(std::abs(m.pitch_rad() - pitch_level) > 0.5 * std::numbers::pi / 180.0);
+  CHECK(std::abs(r.model.pitch_rad() - pitch_level) > 0.5 * std::numbers::pi / 180.0);
   CHECK(std::abs(accel_bent[2] - accel_level[2]) > 1.5);
 }
 
-TEST_CASE("release leaves the joints where they are") {
-  MegaModel m;
+TEST_CASE("the firmware releases idle coils and the released joints stay where they are") {
+  Rig r;
   const int16_t pose[MegaModel::kJoints] = {60, -120, 60, -60, 120, -60};
-  move_and_wait(m, pose);
-  run_s(m, 0.2);
+  r.move_and_wait(pose);
+  CHECK(r.model.energised());  // the bank releases them on its next tick, not on arrival
+  r.run_s(0.2);
+  CHECK_FALSE(r.model.energised());
   double before[MegaModel::kJoints];
-  for (int i = 0; i < MegaModel::kJoints; ++i) before[i] = m.joint_angle_rad(i);
-  m.release();
-  CHECK_FALSE(m.energised());
-  run_s(m, 1.0);
+  for (int i = 0; i < MegaModel::kJoints; ++i) before[i] = r.model.joint_angle_rad(i);
+  r.run_s(1.0);
   int16_t pos[MegaModel::kJoints];
-  m.positions(pos);
+  r.positions(pos);
   for (int i = 0; i < MegaModel::kJoints; ++i) {
     CHECK(pos[i] == pose[i]);
-    CHECK(m.joint_angle_rad(i) == Approx(before[i]).margin(0.5 * kRadPerStep));
+    CHECK(r.model.rotor_half_steps(i) == 2 * pose[i]);
+    CHECK(r.model.joint_angle_rad(i) == Approx(before[i]).margin(0.5 * kRadPerStep));
   }
 }
 
-TEST_CASE("targets beyond the soft limits are clamped") {
-  MegaModel m;
-  const int16_t far[MegaModel::kJoints] = {30000, 0, 0, 0, 0, -30000};
-  m.set_targets(far);
-  m.set_step_rate(1000);
-  while (m.busy() && m.time_s() < 5.0) m.step();
-  int16_t pos[MegaModel::kJoints];
-  m.positions(pos);
-  CHECK(pos[0] == MegaModel::kJointLimits[0].max_steps);
-  CHECK(pos[5] == MegaModel::kJointLimits[5].min_steps);
+TEST_CASE("with HOLD_COILS on the coils stay energised after a move, and stop releases them") {
+  Rig r;
+  REQUIRE(r.hal.apply_config(gaitlab::proto::ConfigKey::HoldCoils, 1));
+  const int16_t pose[MegaModel::kJoints] = {20, 0, 0, 0, 0, 0};
+  r.move_and_wait(pose);
+  r.run_s(0.2);
+  CHECK(r.model.energised());
+  r.hal.joints_stop();
+  CHECK_FALSE(r.model.energised());  // at once, not at the next tick
 }
 
-TEST_CASE("a stepper reversed mid-move stops at the new target and counts every step") {
-  gaitlab::sim::Stepper28byj48 s(500.0, 0.02);
-  s.set_target(100);
-  int32_t last = 0;
-  bool monotonic = true;
-  for (int i = 0; i < 100; ++i) {
-    s.update(0.001);
-    monotonic &= s.position_steps() >= last;
-    last = s.position_steps();
-  }
-  CHECK(monotonic);
-  CHECK(s.busy());
-  CHECK(s.position_steps() > 0);
-  s.set_target(-20);
-  for (int i = 0; i < 2000 && s.busy(); ++i) s.update(0.001);
-  CHECK_FALSE(s.busy());
-  CHECK(s.position_steps() == -20);
-  CHECK(s.position_half_steps() == -40);
-  CHECK(s.angle_rad() == Approx(-20 * kRadPerStep));
-  s.release();
+TEST_CASE("a rotor counts every half-step its coils walk, either way, and nothing else") {
+  gaitlab::sim::Stepper28byj48 s;
+  const uint8_t* seq = gaitlab::mega::kHalfStepSequence;
+  uint64_t t = 0;
+  for (int i = 1; i <= 20; ++i) REQUIRE(s.drive(seq[i % 8], ++t));
+  CHECK(s.half_steps() == 20);
+  CHECK(s.energised());
+  CHECK(s.moving(t));
+  CHECK_FALSE(s.moving(t + gaitlab::sim::Stepper28byj48::kMovingWindowSteps));
+  for (int i = 19; i >= -20; --i) REQUIRE(s.drive(seq[((i % 8) + 8) % 8], ++t));
+  CHECK(s.half_steps() == -20);
+  CHECK(s.angle_rad() == Approx(-10 * kRadPerStep));
+  REQUIRE(s.drive(0, ++t));
   CHECK_FALSE(s.energised());
-  s.update(0.001);
-  CHECK(s.position_steps() == -20);
+  CHECK_FALSE(s.moving(t));
+  REQUIRE(s.drive(seq[4], ++t));  // re-energised at the phase it was released on
+  CHECK(s.half_steps() == -20);
+  CHECK_FALSE(s.drive(0x5, ++t));  // IN1 + IN3: two opposite coils, no half step
+  CHECK(s.half_steps() == -20);
 }
 
 TEST_CASE("the accelerometer clips to its 13-bit range") {
