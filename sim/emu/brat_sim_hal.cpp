@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 namespace gaitlab::sim {
@@ -16,46 +17,43 @@ void apply_logical_pulses(BratModel& model, const std::array<double, 6>& logical
 
 BratSimHal::BratSimHal(BratModel& model, const std::array<proto::JointSpec, kJoints>& limits)
     : model_(model), limits_(limits) {
+  for (int j = 0; j < kJoints; ++j) channels_.push_back(j);
   stand_neutral();
 }
 
-void BratSimHal::stand_neutral() {
-  std::string line;
-  for (int j = 0; j < kJoints; ++j) line += "#" + std::to_string(j) + "P1500";
-  send_line(line + "\r");
+void BratSimHal::check(pi::Ssc32Status status, const char* what) {
+  if (status != pi::Ssc32Status::Ok) {
+    throw std::logic_error(std::string("BratSimHal: ") + what + " over the in-memory SSC-32 link: " +
+                           pi::ssc32_status_name(status));
+  }
 }
 
-void BratSimHal::send_line(const std::string& line) {
-  ssc32_.receive(reinterpret_cast<const uint8_t*>(line.data()), line.size());
-  ssc32_.take_output();  // group moves answer nothing; nothing else is sent from here
+void BratSimHal::stand_neutral() {
+  std::vector<pi::ChannelPulse> group;
+  for (int ch : channels_) group.push_back({ch, 1500});
+  check(driver_.move(group, 0), "neutral");
 }
 
 void BratSimHal::joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) {
-  std::string line;
-  for (int j = 0; j < std::min<int>(count, kJoints); ++j) {
-    line += "#" + std::to_string(j) + "P" + std::to_string(targets[j]);
-  }
-  if (line.empty()) return;
-  if (duration_ms > 0) line += "T" + std::to_string(duration_ms);
-  send_line(line + "\r");
+  std::vector<pi::ChannelPulse> group;
+  for (int j = 0; j < std::min<int>(count, kJoints); ++j) group.push_back({channels_[static_cast<size_t>(j)], targets[j]});
+  if (group.empty()) return;
+  check(driver_.move(group, duration_ms), "move");
 }
 
-bool BratSimHal::joints_busy() { return ssc32_.moving(); }
+bool BratSimHal::joints_busy() {
+  bool moving = true;
+  check(driver_.busy(moving), "Q");
+  return moving;
+}
 
 void BratSimHal::joints_read(int16_t* positions, uint8_t count) {
-  for (uint8_t j = 0; j < count; ++j) {
-    // QP reads back pulse / 10: the resolution brat-node gets from the real controller.
-    positions[j] = j < kJoints ? static_cast<int16_t>(std::lround(ssc32_.pulse_us(j) / 10.0) * 10) : 0;
-  }
+  std::vector<int> pulses;
+  check(driver_.read_pulses(channels_, pulses), "QP");
+  for (uint8_t j = 0; j < count; ++j) positions[j] = j < kJoints ? static_cast<int16_t>(pulses[j]) : 0;
 }
 
-void BratSimHal::joints_stop() {
-  std::string line;
-  for (int j = 0; j < kJoints; ++j) {
-    line += "#" + std::to_string(j) + "P" + std::to_string(std::lround(ssc32_.pulse_us(j)));
-  }
-  send_line(line + "\r");
-}
+void BratSimHal::joints_stop() { check(driver_.hold(channels_), "hold"); }
 
 bool BratSimHal::accel_read(int16_t raw[3]) {
   const std::array<double, 3> g = model_.accel_g();

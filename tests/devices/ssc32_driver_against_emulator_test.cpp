@@ -4,13 +4,13 @@
 #include <catch2/catch.hpp>
 
 #include <chrono>
-#include <deque>
 #include <string>
 #include <vector>
 
 #include "firmware/pi/byte_link.hpp"
 #include "firmware/pi/ssc32_driver.hpp"
 #include "sim/devices/ssc32_emulator.hpp"
+#include "sim/devices/ssc32_memory_link.hpp"
 
 namespace {
 
@@ -19,31 +19,7 @@ using gaitlab::pi::Ssc32Status;
 using gaitlab::sim::Ssc32Emulator;
 using gaitlab::sim::Ssc32ReplyFault;
 
-// The emulator answers synchronously, so a read never has to wait for bytes still on their way:
-// whatever is not queued by the time read() runs will never come.
-class EmulatorLink final : public gaitlab::pi::ByteLink {
- public:
-  explicit EmulatorLink(Ssc32Emulator& ssc) : ssc_(ssc) {}
-  bool write_all(const uint8_t* data, size_t len, gaitlab::pi::SteadyClock::time_point) override {
-    ssc_.receive(data, len);
-    const std::vector<uint8_t> out = ssc_.take_output();
-    pending_.insert(pending_.end(), out.begin(), out.end());
-    return true;
-  }
-  size_t read(uint8_t* out, size_t n, gaitlab::pi::SteadyClock::time_point) override {
-    size_t i = 0;
-    for (; i < n && !pending_.empty(); ++i) {
-      out[i] = pending_.front();
-      pending_.pop_front();
-    }
-    return i;
-  }
-  void discard_input() override { pending_.clear(); }
-
- private:
-  Ssc32Emulator& ssc_;
-  std::deque<uint8_t> pending_;
-};
+using EmulatorLink = gaitlab::sim::Ssc32MemoryLink;
 
 constexpr std::chrono::milliseconds kTimeout{5};
 
