@@ -6,3 +6,8 @@ set_target_properties(gaitlab_common PROPERTIES CXX_STANDARD ${GAITLAB_FREESTAND
 if(NOT GAITLAB_AVR)
   target_compile_options(gaitlab_common PRIVATE -fno-exceptions -fno-rtti)
 endif()
+
+# What the Linux programs (hostd, brat-node) share beyond the wire: not freestanding, not on the AVR.
+if(NOT GAITLAB_AVR)
+  add_subdirectory(posix)
+endif()

@@ -1,13 +1,15 @@
 # Catch2 tests, one executable per module, each test case registered with CTest under a label:
-# unit (no processes, no pty), integration (programs talking over a real pty), hil (simavr).
+# unit (no processes, no pty), integration (programs talking over a real pty), hil (simavr),
+# pi_qemu (the Pi cross build in build-pi/ checked from here: it needs that build, so `-L integration`
+# does not).
 add_library(gaitlab_catch_main OBJECT catch_main.cpp)
 target_link_libraries(gaitlab_catch_main PUBLIC Catch2::Catch2)
 
-# gaitlab_add_test(<name> LABEL <unit|integration|hil> SOURCES <...> LIBS <...>)
+# gaitlab_add_test(<name> LABEL <unit|integration|hil|pi_qemu> SOURCES <...> LIBS <...>)
 function(gaitlab_add_test name)
   cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
-  if(NOT ARG_LABEL MATCHES "^(unit|integration|hil)$")
-    message(FATAL_ERROR "gaitlab_add_test(${name}): LABEL must be unit, integration or hil, not '${ARG_LABEL}'")
+  if(NOT ARG_LABEL MATCHES "^(unit|integration|hil|pi_qemu)$")
+    message(FATAL_ERROR "gaitlab_add_test(${name}): LABEL must be unit, integration, hil or pi_qemu, not '${ARG_LABEL}'")
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE gaitlab_catch_main Catch2::Catch2 ${ARG_LIBS})
@@ -38,6 +40,7 @@ add_subdirectory(protocol)
 add_subdirectory(node)
 add_subdirectory(mega)
 add_subdirectory(sim)
+add_subdirectory(posix)
 add_subdirectory(link)
 add_subdirectory(learn)
 add_subdirectory(neat)

@@ -114,7 +114,7 @@ bool is_supported_ssc32_baud(int baud) { return baud == 9600 || baud == 38400 ||
 void validate_brat_config(const BratConfig& c) {
   if (c.ssc32.port.empty()) fail("ssc32.port", "\"\" is not a non-empty string");
   if (!is_supported_ssc32_baud(c.ssc32.baud)) {
-    fail("ssc32.baud", std::to_string(c.ssc32.baud) + " is not one of 9600, 38400, 115200");
+    fail("ssc32.baud", std::to_string(c.ssc32.baud) + std::string(" is not one of ") + kSsc32Bauds);
   }
   if (c.i2c.device.empty()) fail("i2c.device", "\"\" is not a non-empty string");
   if (c.i2c.address < 0 || c.i2c.address > 127) {
@@ -162,7 +162,7 @@ BratConfig parse_brat_config(const std::string& json_text) {
   c.ssc32.port = string_at(ssc, "ssc32.", "port");
   const json& baud = member(ssc, "ssc32.", "baud");
   if (!baud.is_number_integer() || !is_supported_ssc32_baud(baud.get<int>())) {
-    fail("ssc32.baud", baud.dump() + " is not one of 9600, 38400, 115200");
+    fail("ssc32.baud", baud.dump() + std::string(" is not one of ") + kSsc32Bauds);
   }
   c.ssc32.baud = baud.get<int>();
 

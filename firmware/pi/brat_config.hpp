@@ -60,7 +60,9 @@ BratConfig load_brat_config(const std::string& path);
 // Re-checks a config after command-line overrides; throws ConfigError like the parser.
 void validate_brat_config(const BratConfig& config);
 
+// The SSC-32's baud rates (its jumpers), as error messages and --help list them.
 bool is_supported_ssc32_baud(int baud);
+constexpr const char* kSsc32Bauds = "9600, 38400, 115200";
 
 // pulse = 1500 + direction * (logical - 1500) + offset_us, clamped to 500..2500.
 int logical_to_pulse(const JointConfig& joint, int logical_us);

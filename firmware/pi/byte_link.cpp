@@ -1,32 +1,15 @@
 #include "firmware/pi/byte_link.hpp"
 
-#include <fcntl.h>
 #include <poll.h>
 #include <termios.h>
 #include <unistd.h>
 
 #include <cerrno>
-#include <cstring>
-#include <stdexcept>
+
+#include "common/posix/serial_tty.hpp"
 
 namespace gaitlab::pi {
-namespace detail {
-bool set_custom_baud(int fd, int baud);  // tty_baud.cpp
-}  // namespace detail
-
 namespace {
-
-speed_t standard_speed(int baud) {
-  switch (baud) {
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
-    default: return 0;
-  }
-}
 
 int ms_until(SteadyClock::time_point deadline) {
   const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - SteadyClock::now());
@@ -48,39 +31,9 @@ bool wait_fd(int fd, short events, SteadyClock::time_point deadline) {
 
 }  // namespace
 
-int open_raw_tty(const std::string& path, int baud) {
-  const std::string what = "serial port '" + path + "' at " + std::to_string(baud) + " baud";
-  if (baud <= 0) throw std::runtime_error(what + ": the baud rate must be positive");
-  const int fd = ::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) throw std::runtime_error("cannot open " + what + ": " + std::strerror(errno));
-  termios tio{};
-  if (tcgetattr(fd, &tio) != 0) {
-    const std::string err = std::strerror(errno);
-    ::close(fd);
-    throw std::runtime_error(what + " is not a tty: " + err);
-  }
-  cfmakeraw(&tio);
-  tio.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CRTSCTS | CSIZE);
-  tio.c_cflag |= CS8 | CLOCAL | CREAD;
-  tio.c_cc[VMIN] = 0;
-  tio.c_cc[VTIME] = 0;
-  const speed_t speed = standard_speed(baud);
-  if (speed != 0) {
-    cfsetispeed(&tio, speed);
-    cfsetospeed(&tio, speed);
-  }
-  bool ok = tcsetattr(fd, TCSANOW, &tio) == 0;
-  if (ok && speed == 0) ok = detail::set_custom_baud(fd, baud);
-  if (!ok) {
-    const std::string err = std::strerror(errno);
-    ::close(fd);
-    throw std::runtime_error("cannot configure " + what + ": " + err);
-  }
-  tcflush(fd, TCIOFLUSH);
-  return fd;
-}
-
-TtyByteLink::TtyByteLink(const std::string& path, int baud) : fd_(open_raw_tty(path, baud)) {}
+// A negative rate reaches the helper as 0, which it refuses by name, not as a 4-billion-baud request.
+TtyByteLink::TtyByteLink(const std::string& path, int baud)
+    : fd_(posix::open_raw_tty(path, static_cast<uint32_t>(baud > 0 ? baud : 0))) {}
 
 TtyByteLink::~TtyByteLink() {
   if (fd_ >= 0) ::close(fd_);

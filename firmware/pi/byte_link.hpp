@@ -21,13 +21,10 @@ class ByteLink {
   virtual void discard_input() = 0;
 };
 
-// Opens `path` raw 8N1 at `baud`, non-blocking, no modem control; any baud: rates without a Bxxx
-// constant (250000) go through termios2 BOTHER. Throws std::runtime_error naming path and baud.
-int open_raw_tty(const std::string& path, int baud);
-
 class TtyByteLink final : public ByteLink {
  public:
-  TtyByteLink(const std::string& path, int baud);  // throws std::runtime_error
+  // Opens `path` raw 8N1 at `baud` (common/posix/serial_tty.hpp); throws std::runtime_error naming both.
+  TtyByteLink(const std::string& path, int baud);
   ~TtyByteLink() override;
   TtyByteLink(const TtyByteLink&) = delete;
   TtyByteLink& operator=(const TtyByteLink&) = delete;

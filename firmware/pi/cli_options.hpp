@@ -1,5 +1,6 @@
 #pragma once
-// brat-node's command line. Flags override the config file; every error names the offending value.
+// brat-node's command line (CLI11). Flags override the config file; every error names the offending
+// flag and value.
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -18,11 +19,11 @@ constexpr int kDefaultLinkBaud = 250000;
 struct CliOptions {
   std::optional<std::string> config_path;
   std::optional<std::string> ssc32_port;
-  std::optional<int> ssc32_baud;
+  std::optional<int> ssc32_baud;  // one of the SSC-32's rates (is_supported_ssc32_baud)
   std::optional<std::string> i2c;
   std::optional<std::string> link;    // serial device
   int link_baud = kDefaultLinkBaud;
-  std::optional<std::string> listen;  // tcp://HOST:PORT
+  std::optional<std::string> listen;  // tcp://HOST:PORT, checked by parse_listen_url
   std::optional<std::string> secret_file;  // the TCP link's shared secret (docs/brat.md)
   bool self_test = false;
   bool help = false;
@@ -30,6 +31,7 @@ struct CliOptions {
 
 // args excludes argv[0]. Throws UsageError.
 CliOptions parse_cli(const std::vector<std::string>& args);
-const char* usage_text();
+// What --help prints: every flag with its default.
+std::string usage_text();
 
 }  // namespace gaitlab::pi

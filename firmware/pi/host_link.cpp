@@ -8,7 +8,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "firmware/pi/byte_link.hpp"
+#include "common/posix/serial_tty.hpp"
 
 namespace gaitlab::pi {
 
@@ -45,7 +45,10 @@ bool HostLink::flush_pending(int fd, std::vector<uint8_t>& pending) {
 // --- serial ----------------------------------------------------------------------------------------
 
 SerialHostLink::SerialHostLink(const std::string& path, int baud, LogSink log)
-    : path_(path), baud_(baud), fd_(open_raw_tty(path, baud)), log_(std::move(log)) {}
+    : path_(path),
+      baud_(baud),
+      fd_(posix::open_raw_tty(path, static_cast<uint32_t>(baud))),
+      log_(std::move(log)) {}
 
 SerialHostLink::~SerialHostLink() {
   if (fd_ >= 0) ::close(fd_);
@@ -61,7 +64,7 @@ void SerialHostLink::reopen_if_due() {
   if (now < next_reopen_) return;
   next_reopen_ = now + kReopenInterval;
   try {
-    fd_ = open_raw_tty(path_, baud_);
+    fd_ = posix::open_raw_tty(path_, static_cast<uint32_t>(baud_));
   } catch (const std::runtime_error&) {
     fd_ = -1;
   }
@@ -108,14 +111,14 @@ std::string SerialHostLink::describe() const { return path_ + " at " + std::to_s
 
 ListenAddress parse_listen_url(const std::string& url) {
   const std::string prefix = "tcp://";
-  const std::string what = "--listen '" + url + "'";
+  const std::string what = "'" + url + "'";
   if (url.compare(0, prefix.size(), prefix) != 0) {
-    throw std::invalid_argument(what + ": expected tcp://HOST:PORT");
+    throw std::invalid_argument(what + " is not tcp://HOST:PORT");
   }
   const std::string rest = url.substr(prefix.size());
   const size_t colon = rest.rfind(':');
   if (colon == std::string::npos || colon == 0 || colon + 1 >= rest.size()) {
-    throw std::invalid_argument(what + ": expected tcp://HOST:PORT");
+    throw std::invalid_argument(what + " is not tcp://HOST:PORT");
   }
   ListenAddress a;
   a.host = rest.substr(0, colon);

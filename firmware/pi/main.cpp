@@ -29,6 +29,7 @@ constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
 constexpr int kPollTimeoutMs = 1;
+constexpr const char* kSeeHelp = "run brat-node --help for every flag\n";
 
 volatile sig_atomic_t g_stop_signal = 0;
 void on_signal(int sig) { g_stop_signal = sig; }
@@ -38,13 +39,7 @@ void log_line(const std::string& line) { std::cerr << "brat-node: " << line << s
 pi::BratConfig load_config(const pi::CliOptions& o) {
   pi::BratConfig c = o.config_path ? pi::load_brat_config(*o.config_path) : pi::default_brat_config();
   if (o.ssc32_port) c.ssc32.port = *o.ssc32_port;
-  if (o.ssc32_baud) {
-    if (!pi::is_supported_ssc32_baud(*o.ssc32_baud)) {
-      throw pi::UsageError("--ssc32-baud " + std::to_string(*o.ssc32_baud) +
-                           " is not one of 9600, 38400, 115200");
-    }
-    c.ssc32.baud = *o.ssc32_baud;
-  }
+  if (o.ssc32_baud) c.ssc32.baud = *o.ssc32_baud;  // a rate the SSC-32 has (parse_cli)
   if (o.i2c) c.i2c.device = *o.i2c;
   pi::validate_brat_config(c);
   return c;
@@ -126,7 +121,7 @@ int main(int argc, char** argv) {
   try {
     opts = pi::parse_cli(std::vector<std::string>(argv + 1, argv + argc));
   } catch (const pi::UsageError& e) {
-    std::cerr << "brat-node: " << e.what() << "\n" << pi::usage_text();
+    std::cerr << "brat-node: " << e.what() << "\n" << kSeeHelp;
     return kExitUsage;
   }
   if (opts.help) {
@@ -145,7 +140,7 @@ int main(int argc, char** argv) {
   try {
     return run(opts);
   } catch (const pi::UsageError& e) {
-    std::cerr << "brat-node: " << e.what() << "\n" << pi::usage_text();
+    std::cerr << "brat-node: " << e.what() << "\n" << kSeeHelp;
     return kExitUsage;
   } catch (const pi::ConfigError& e) {
     std::cerr << "brat-node: config: " << e.what() << "\n";

@@ -1,6 +1,5 @@
 #include "firmware/pi/self_test.hpp"
 
-#include <array>
 #include <vector>
 
 #include "common/frame.hpp"
@@ -8,35 +7,14 @@
 #include "firmware/core/node.hpp"
 #include "firmware/pi/brat_config.hpp"
 #include "firmware/pi/brat_hal.hpp"
-#include "firmware/pi/fake_ssc32.hpp"
+#include "firmware/pi/fakes/fake_i2c_bus.hpp"
+#include "firmware/pi/fakes/fake_ssc32.hpp"
+#include "firmware/pi/fakes/scripted_link.hpp"
 #include "firmware/pi/mpu6050.hpp"
-#include "firmware/pi/scripted_link.hpp"
 #include "firmware/pi/ssc32_driver.hpp"
 
 namespace gaitlab::pi {
 namespace {
-
-// An MPU6050 register file that reads 1 g on +Z.
-class FakeMpu final : public I2cBus {
- public:
-  FakeMpu() {
-    regs_[mpu6050::kRegWhoAmI] = mpu6050::kWhoAmI;
-    regs_[mpu6050::kRegAccelXoutH + 4] = 0x40;  // ACCEL_ZOUT = 0x4000 = 16384 LSB = 1 g
-  }
-  bool write(uint8_t addr, uint8_t reg, const uint8_t* data, size_t len) override {
-    if (addr != mpu6050::kAddress) return false;
-    for (size_t i = 0; i < len; ++i) regs_[(reg + i) & 0xFF] = data[i];
-    return true;
-  }
-  bool read(uint8_t addr, uint8_t reg, uint8_t* out, size_t len) override {
-    if (addr != mpu6050::kAddress) return false;
-    for (size_t i = 0; i < len; ++i) out[i] = regs_[(reg + i) & 0xFF];
-    return true;
-  }
-
- private:
-  std::array<uint8_t, 256> regs_{};
-};
 
 bool check_config(std::string& failure) {
   BratConfig c;
@@ -111,7 +89,8 @@ bool check_handshake(std::string& failure) {
   FakeSsc32 controller;
   ScriptedLink link([&controller](const std::string& line) { return controller(line); });
   Ssc32Driver driver(link);
-  FakeMpu bus;
+  FakeI2cBus bus;
+  bus.regs[mpu6050::kRegAccelXoutH + 4] = 0x40;  // ACCEL_ZOUT = 0x4000 = 16384 LSB = 1 g
   Mpu6050 imu(bus);
   if (imu.init() != Mpu6050Status::Ok) {
     failure = "mpu6050: start-up against the fake sensor failed";

@@ -8,8 +8,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "common/posix/serial_tty.hpp"
 #include "host/link/fd_io.hpp"
-#include "host/link/termios2_baud.hpp"
 
 namespace gaitlab::host {
 namespace {
@@ -42,11 +42,11 @@ class SerialTransport final : public Transport {
       throw LinkError("cannot open serial port " + path + ": " +
                       (err != 0 ? open_error_text(err) : ec.message()));
     }
-    const int err = set_raw_8n1_termios2(port_.native_handle(), baud);
+    const int err = posix::set_raw_8n1(port_.native_handle(), baud);
     if (err != 0)
       throw LinkError("cannot set " + std::to_string(baud) + " baud on " + path + ": " +
                       std::strerror(err));
-    const uint32_t actual = read_baud_termios2(port_.native_handle());
+    const uint32_t actual = posix::read_baud(port_.native_handle());
     // Drivers round to what their divisor can do; more than 2 % off and the board cannot read us.
     if (actual == 0 || std::fabs(static_cast<double>(actual) - baud) > 0.02 * baud)
       throw LinkError("serial port " + path + " does not support " + std::to_string(baud) +

@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "common/frame.hpp"
-#include "firmware/pi/fake_ssc32.hpp"
+#include "firmware/pi/fakes/fake_ssc32.hpp"
 #include "tests/integration/child_process.hpp"
 #include "tests/integration/test_support.hpp"
 

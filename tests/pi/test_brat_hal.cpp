@@ -6,9 +6,9 @@
 #include "common/frame.hpp"
 #include "firmware/core/node.hpp"
 #include "firmware/pi/brat_hal.hpp"
-#include "firmware/pi/fake_ssc32.hpp"
-#include "firmware/pi/scripted_link.hpp"
-#include "tests/pi/fake_i2c_bus.hpp"
+#include "firmware/pi/fakes/fake_i2c_bus.hpp"
+#include "firmware/pi/fakes/fake_ssc32.hpp"
+#include "firmware/pi/fakes/scripted_link.hpp"
 
 using namespace gaitlab;
 using namespace gaitlab::pi;
@@ -25,7 +25,7 @@ struct Rig {
     return controller_silent ? std::string() : controller(line);
   }};
   Ssc32Driver driver{link, std::chrono::milliseconds(5)};
-  test::FakeI2cBus bus;
+  FakeI2cBus bus;
   Mpu6050 imu{bus};
   uint64_t now_us = 1000;
   BratHal hal{config, driver, &imu, [this] { return now_us; }};

@@ -34,6 +34,19 @@ TEST_CASE("brat-node --self-test passes without hardware", "[pi][binary]") {
   CHECK(r.output.find("brat-node self-test: ok") != std::string::npos);
 }
 
+TEST_CASE("brat-node --help lists its flags and exits 0", "[pi][binary]") {
+  const Result r = run_brat_node("--help");
+  CHECK(r.exit_code == 0);
+  CHECK(r.output.find("--listen URL") != std::string::npos);
+  CHECK(r.output.find("--link-baud N=250000") != std::string::npos);
+}
+
+TEST_CASE("brat-node names a bad flag value and exits 2", "[pi][binary]") {
+  const Result r = run_brat_node("--listen tcp://127.0.0.1:0 --ssc32-baud 4800");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--ssc32-baud: '4800' is not one of 9600, 38400, 115200") != std::string::npos);
+}
+
 TEST_CASE("brat-node without a host link is a usage error", "[pi][binary]") {
   const Result r = run_brat_node("");
   CHECK(r.exit_code == 2);

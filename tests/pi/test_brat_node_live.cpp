@@ -11,7 +11,7 @@
 
 #include "common/frame.hpp"
 #include "firmware/pi/byte_link.hpp"
-#include "firmware/pi/fake_ssc32.hpp"
+#include "firmware/pi/fakes/fake_ssc32.hpp"
 #include "firmware/pi/host_link.hpp"
 #include "firmware/pi/ssc32_driver.hpp"
 #include "tests/pi/live_rig.hpp"

@@ -428,6 +428,35 @@ TEST_CASE("the command line needs exactly one host link and names bad values", "
   CHECK(*parse_cli({"--listen", "tcp://0.0.0.0:5760", "--secret-file", "/s"}).secret_file == "/s");
 }
 
+TEST_CASE("a bad flag value is refused naming the flag and the value", "[pi][cli]") {
+  CHECK_THROWS_WITH(parse_cli({"--listen", "tcp://h:1", "--ssc32-baud", "57600"}),
+                    "--ssc32-baud: '57600' is not one of 9600, 38400, 115200");
+  CHECK_THROWS_WITH(parse_cli({"--link", "/dev/ttyGS0", "--link-baud", "0"}),
+                    "--link-baud: '0' is not a positive integer");
+  CHECK_THROWS_WITH(parse_cli({"--link", "/dev/ttyGS0", "--link-baud", "250000x"}),
+                    "--link-baud: '250000x' is not a positive integer");
+  CHECK_THROWS_WITH(parse_cli({"--listen", "tcp://h:99999"}), Catch::Contains("--listen") && Catch::Contains("99999"));
+  CHECK_THROWS_WITH(parse_cli({"--link", "/dev/ttyGS0", "--link", "/dev/ttyGS1"}), Catch::Contains("--link"));
+  CHECK_THROWS_WITH(parse_cli({"--link", "/dev/ttyGS0", "stray"}), Catch::Contains("stray"));
+  const CliOptions o = parse_cli({"--listen", "tcp://h:1", "--ssc32-baud", "38400", "--link-baud=9600"});
+  CHECK(*o.ssc32_baud == 38400);
+  CHECK(o.link_baud == 9600);
+}
+
+TEST_CASE("--help and -h ask for the usage, which lists every flag with its default", "[pi][cli]") {
+  CHECK(parse_cli({"--help"}).help);
+  CHECK(parse_cli({"-h"}).help);
+  CHECK(parse_cli({"--link", "/dev/ttyGS0", "--help"}).help);
+  const std::string usage = usage_text();
+  for (const char* flag : {"--config", "--ssc32", "--ssc32-baud", "--i2c", "--link", "--link-baud", "--listen",
+                           "--secret-file", "--self-test", "--help"}) {
+    CHECK_THAT(usage, Catch::Contains(std::string(flag) + " "));
+  }
+  CHECK_THAT(usage, Catch::Contains("250000"));
+  CHECK_THAT(usage, Catch::Contains("9600, 38400, 115200"));
+  CHECK_THAT(usage, Catch::Contains("2 usage"));
+}
+
 TEST_CASE("a secret file is read without its line break and refused when others may read it", "[pi][secret]") {
   const auto dir = gaitlab::test::fresh_dir("gaitlab-test-pi", "secret-file");
   const std::string path = (dir / "secret").string();

@@ -10,13 +10,11 @@
 #include <utility>
 #include <vector>
 
+#include "firmware/pi/fakes/fake_i2c_bus.hpp"
 #include "firmware/pi/i2c_bus.hpp"
 #include "firmware/pi/mpu6050.hpp"
-#include "tests/pi/fake_i2c_bus.hpp"
 
 using namespace gaitlab::pi;
-
-using test::FakeI2cBus;
 
 TEST_CASE("mpu6050 start-up wakes it at 2 g with the 44 Hz filter", "[pi][mpu6050]") {
   FakeI2cBus bus;

@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "firmware/pi/fake_ssc32.hpp"
-#include "firmware/pi/scripted_link.hpp"
+#include "firmware/pi/fakes/fake_ssc32.hpp"
+#include "firmware/pi/fakes/scripted_link.hpp"
 #include "firmware/pi/ssc32_driver.hpp"
 
 using namespace gaitlab::pi;

@@ -1,4 +1,4 @@
-#include "firmware/pi/fake_ssc32.hpp"
+#include "firmware/pi/fakes/fake_ssc32.hpp"
 
 #include <cctype>
 #include <cstdlib>

@@ -8,7 +8,7 @@
 #include "firmware/pi/i2c_bus.hpp"
 #include "firmware/pi/mpu6050.hpp"
 
-namespace gaitlab::pi::test {
+namespace gaitlab::pi {
 
 class FakeI2cBus final : public I2cBus {
  public:
@@ -39,4 +39,4 @@ class FakeI2cBus final : public I2cBus {
   size_t last_read_len = 0;
 };
 
-}  // namespace gaitlab::pi::test
+}  // namespace gaitlab::pi
