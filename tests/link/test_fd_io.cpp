@@ -18,7 +18,7 @@ TEST_CASE("a tty whose waiting input was flushed reads as nothing, not as a vani
   gaitlab::test::RawPty pty;
   termios tio{};
   REQUIRE(tcgetattr(pty.slave, &tio) == 0);
-  tio.c_cc[VMIN] = 0;  // as hostd sets its port (termios2_baud.cpp)
+  tio.c_cc[VMIN] = 0;  // as hostd sets its port (common/posix/serial_tty.cpp)
   tio.c_cc[VTIME] = 0;
   REQUIRE(tcsetattr(pty.slave, TCSANOW, &tio) == 0);
   const uint8_t bytes[3] = {1, 2, 3};
