@@ -43,6 +43,9 @@ int set_raw_8n1(int fd, uint32_t baud) {
   termios tio{};
   if (tcgetattr(fd, &tio) != 0) return errno;
   cfmakeraw(&tio);
+  // cfmakeraw leaves software flow control on input: with IXOFF the kernel would put XOFF/XON bytes
+  // of its own into our binary frames whenever its buffer fills.
+  tio.c_iflag &= ~static_cast<tcflag_t>(IXOFF | IXANY);
   tio.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CRTSCTS | CSIZE);
   tio.c_cflag |= CS8 | CLOCAL | CREAD;
   tio.c_cc[VMIN] = 0;

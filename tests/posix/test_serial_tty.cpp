@@ -56,11 +56,17 @@ std::string message_of(const std::string& path, uint32_t baud) {
 TEST_CASE("a tty opened at 250000 baud is raw 8N1 and its rate reads back through termios2",
           "[posix][serial]") {
   RawPty pty;
-  Fd fd(open_raw_tty(pty.name, 250000));
   termios tio{};
+  // What a previous user may have left on the line: software flow control, canonical mode, parity.
+  REQUIRE(tcgetattr(pty.slave, &tio) == 0);
+  tio.c_iflag |= IXON | IXOFF | IXANY | ICRNL;
+  tio.c_lflag |= ICANON | ECHO;
+  tio.c_cflag |= PARENB | CSTOPB;
+  REQUIRE(tcsetattr(pty.slave, TCSANOW, &tio) == 0);
+  Fd fd(open_raw_tty(pty.name, 250000));
   REQUIRE(tcgetattr(fd.fd, &tio) == 0);
   CHECK((tio.c_lflag & (ICANON | ECHO | ISIG | IEXTEN)) == 0);
-  CHECK((tio.c_iflag & (ICRNL | INLCR | IGNCR | IXON | IXOFF | ISTRIP)) == 0);
+  CHECK((tio.c_iflag & (ICRNL | INLCR | IGNCR | IXON | IXOFF | IXANY | ISTRIP)) == 0);
   CHECK((tio.c_oflag & OPOST) == 0);
   CHECK((tio.c_cflag & CSIZE) == CS8);
   CHECK((tio.c_cflag & (PARENB | CSTOPB | CRTSCTS)) == 0);
