@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <condition_variable>
 #include <mutex>
 
 #include "sim/emu/emulator.hpp"
@@ -11,39 +10,35 @@ namespace gaitlab::host {
 
 namespace {
 
+// The emulator on the session's own clock: a read that finds nothing runs the board, physics
+// included, up to its deadline or the board's next bytes, and the clock follows the board. So
+// the host's heartbeats, retransmit timers and watchdog verdicts fall at exact simulated times,
+// and no time passes while hostd computes between two calls into the session.
 class InProcessTransport final : public Transport, public EmulatorAccess {
  public:
-  InProcessTransport(const std::string& robot, uint64_t seed)
-      : robot_(robot), emulator_(make_options(robot, seed)), last_(Clock::now()) {}
+  InProcessTransport(const std::string& robot, uint64_t seed) : robot_(robot), emulator_(make_options(robot, seed)) {
+    sync_clock();
+  }
 
   void write(const uint8_t* data, size_t len) override {
-    {
-      std::lock_guard lock(mutex_);
-      emulator_.receive_from_host(data, len);
-      host_wrote_ = true;
-    }
-    wake_.notify_all();
+    std::lock_guard lock(mutex_);
+    emulator_.receive_from_host(data, len);
   }
 
   size_t read_some(uint8_t* buf, size_t cap, std::chrono::milliseconds timeout) override {
-    const auto deadline = Clock::now() + timeout;
-    std::unique_lock lock(mutex_);
-    for (;;) {
-      const auto now = Clock::now();
-      // Lockstep: a command in flight runs to completion inside advance(); idle time follows the
-      // wall clock so that heartbeats and the board's watchdog behave as on the real link.
-      emulator_.advance(std::chrono::duration<double>(now - last_).count());
-      last_ = now;
-      host_wrote_ = false;
-      const size_t n = emulator_.take_for_host(buf, cap);
-      if (n > 0) return n;
-      if (now >= deadline) return 0;
-      // Idle: the node has nothing to say until the host writes or a millisecond of its clock passes.
-      wake_.wait_until(lock, std::min(deadline, now + std::chrono::milliseconds(1)), [&] { return host_wrote_; });
+    std::lock_guard lock(mutex_);
+    const uint64_t deadline_us = emulator_.now_us() + static_cast<uint64_t>(std::max<int64_t>(0, timeout.count())) * 1000;
+    size_t n = emulator_.take_for_host(buf, cap);
+    if (n == 0) {
+      emulator_.run_until_us(deadline_us);
+      n = emulator_.take_for_host(buf, cap);
     }
+    sync_clock();
+    return n;
   }
 
   std::string describe() const override { return "emulator (in-process, " + robot_ + ")"; }
+  Clock& clock() override { return clock_; }
 
   void with(const std::function<void(sim::Emulator&)>& fn) override {
     std::lock_guard lock(mutex_);
@@ -51,20 +46,18 @@ class InProcessTransport final : public Transport, public EmulatorAccess {
   }
 
  private:
-  using Clock = std::chrono::steady_clock;
   static sim::EmuOptions make_options(const std::string& robot, uint64_t seed) {
     sim::EmuOptions o;
     o.robot = robot;
     o.seed = seed;
     return o;
   }
+  void sync_clock() { clock_.advance_to(Clock::time_point(std::chrono::microseconds(emulator_.now_us()))); }
 
   std::string robot_;
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  bool host_wrote_ = false;
+  std::mutex mutex_;  // the session's thread and EmulatorAccess callers (ground truth, stand-ups)
   sim::Emulator emulator_;
-  Clock::time_point last_;
+  SimClock clock_;
 };
 
 }  // namespace

@@ -1,6 +1,7 @@
 #pragma once
 // The emulator inside hostd: the same node core and ODE model as gaitlab-emu, reached through the same
-// framed bytes, without a pty or a second process.
+// framed bytes, without a pty or a second process, and on one simulated clock with the session
+// (transport clock(): host timers, node clock and physics in lockstep).
 #include <functional>
 #include <memory>
 #include <string>
@@ -15,8 +16,8 @@ class Emulator;
 namespace gaitlab::host {
 
 // The emulator behind an in-process transport, for what only a simulation offers (ground truth,
-// standing the robot up). The session's heartbeat thread drives the same emulator, so every access
-// runs under the transport's lock.
+// standing the robot up). The session drives the same emulator from whichever thread waits on it,
+// so every access runs under the transport's lock.
 class EmulatorAccess {
  public:
   virtual ~EmulatorAccess() = default;

@@ -1,5 +1,5 @@
 # host/link: transports (serial through termios2, TCP) and the session that implements Robot.
-add_library(gaitlab_link STATIC transport.cpp fd_io.cpp termios2_baud.cpp session.cpp
+add_library(gaitlab_link STATIC clock.cpp transport.cpp fd_io.cpp termios2_baud.cpp session.cpp
   session_requests.cpp pty_identity.cpp)
 target_include_directories(gaitlab_link PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gaitlab_link PUBLIC gaitlab_common Boost::headers Threads::Threads)

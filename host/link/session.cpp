@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <random>
+#include <stdexcept>
 #include <utility>
 
 #include "common/hmac_sha256.hpp"
@@ -44,14 +45,6 @@ std::string ipv4_text(uint32_t addr, uint16_t port) {
          std::to_string(port);
 }
 
-long long ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now() - t0).count();
-}
-
-double ms_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
 }  // namespace
 
 bool Session::Pending::has_seq(uint8_t seq) const {
@@ -64,6 +57,12 @@ Session::Session(std::unique_ptr<Transport> transport, TransportFactory factory,
   if (!transport_ && factory_) transport_ = factory_();
   if (!transport_) throw LinkError("session: no transport");
   name_ = transport_->describe();
+  clock_ = &transport_->clock();
+  lockstep_ = clock_->lockstep();
+}
+
+long long Session::ms_since(Clock::time_point t0) const {
+  return std::chrono::duration_cast<milliseconds>(clock_->now() - t0).count();
 }
 
 std::unique_ptr<Session> Session::open(std::unique_ptr<Transport> transport,
@@ -107,7 +106,9 @@ void Session::start_reader() {
     std::lock_guard<std::mutex> lock(mutex_);
     reader_stop_ = false;
   }
-  reader_ = std::thread([this] { reader_loop(); });
+  next_heartbeat_ = clock_->now();
+  // In lockstep nothing may run between two calls into the session: the waits pump instead.
+  if (!lockstep_) reader_ = std::thread([this] { reader_loop(); });
 }
 
 void Session::stop_reader() {
@@ -119,52 +120,86 @@ void Session::stop_reader() {
 }
 
 void Session::reader_loop() {
-  uint8_t buf[256];
-  Clock::time_point next_heartbeat = Clock::now();
   for (;;) {
-    bool beating = false;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (reader_stop_) return;
-      beating = handshaking_ || (session_up_ && !dead_);
+      if (reader_stop_ || port_gone_) return;
     }
-    try {
-      // Wake for the next heartbeat on time: a late one eats into the board's watchdog margin.
-      milliseconds slice = kReadSlice;
-      if (beating) {
-        const auto until = std::chrono::duration_cast<milliseconds>(next_heartbeat - Clock::now());
-        slice = std::clamp(until, milliseconds(0), kReadSlice);
-      }
-      const size_t n = transport_->read_some(buf, sizeof buf, slice);
-      for (size_t i = 0; i < n; ++i)
-        if (rx_.push(buf[i])) handle_frame(rx_.frame());
-      const Clock::time_point now = Clock::now();
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        rx_totals_ = rx_.counters();
-        beating = handshaking_ || (session_up_ && !dead_);
-        if (session_up_ && !dead_) {
-          const milliseconds silent_limit =
-              std::max(kMinSilence, milliseconds(kSilentTimeouts * int(caps_.heartbeat_timeout_ms)));
-          if (caps_.heartbeat_timeout_ms != 0 && now - last_board_heartbeat_ > silent_limit)
-            mark_dead("no HEARTBEAT from the board for " + std::to_string(silent_limit.count()) + " ms");
-        }
-      }
-      if (beating && now >= next_heartbeat) {
-        send_heartbeat();
-        // Keep the schedule (no drift from late wake-ups) unless it fell a whole period behind.
-        next_heartbeat += options_.heartbeat_period;
-        if (next_heartbeat < now) next_heartbeat = now + options_.heartbeat_period;
-      }
-    } catch (const LinkError& e) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      dead_ = true;
-      port_gone_ = true;
-      dead_reason_ = e.what();
-      cv_.notify_all();
+    pump(clock_->now() + kReadSlice);
+  }
+}
+
+void Session::pump(Clock::time_point until) {
+  uint8_t buf[256];
+  bool beating = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (port_gone_) {
+      // Nothing to read any more, yet a wait on a lockstep clock must still end.
+      if (lockstep_) clock_->sleep_until(until);
       return;
     }
+    beating = handshaking_ || (session_up_ && !dead_);
   }
+  try {
+    const Clock::time_point start = clock_->now();
+    // Wake for the next heartbeat on time: a late one eats into the board's watchdog margin.
+    Clock::time_point slice_end = std::min(until, start + kReadSlice);
+    if (beating) slice_end = std::min(slice_end, std::max(start, next_heartbeat_));
+    const size_t n = transport_->read_some(buf, sizeof buf,
+                                           std::chrono::ceil<milliseconds>(slice_end - start));
+    for (size_t i = 0; i < n; ++i)
+      if (rx_.push(buf[i])) handle_frame(rx_.frame());
+    // A transport that does not move a lockstep clock (it has no simulation behind it) gets its
+    // timeout all the same.
+    if (lockstep_ && n == 0 && clock_->now() < slice_end) clock_->sleep_until(slice_end);
+    const Clock::time_point now = clock_->now();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      rx_totals_ = rx_.counters();
+      beating = handshaking_ || (session_up_ && !dead_);
+      if (session_up_ && !dead_) {
+        const milliseconds silent_limit =
+            std::max(kMinSilence, milliseconds(kSilentTimeouts * int(caps_.heartbeat_timeout_ms)));
+        if (caps_.heartbeat_timeout_ms != 0 && now - last_board_heartbeat_ > silent_limit)
+          mark_dead("no HEARTBEAT from the board for " + std::to_string(silent_limit.count()) + " ms");
+      }
+    }
+    if (beating && now >= next_heartbeat_) {
+      send_heartbeat();
+      // Keep the schedule (no drift from late wake-ups) unless it fell a whole period behind.
+      next_heartbeat_ += options_.heartbeat_period;
+      if (next_heartbeat_ < now) next_heartbeat_ = now + options_.heartbeat_period;
+    }
+  } catch (const LinkError& e) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    dead_ = true;
+    port_gone_ = true;
+    dead_reason_ = e.what();
+    cv_.notify_all();
+  }
+}
+
+bool Session::wait_for(std::unique_lock<std::mutex>& lock, Clock::time_point deadline,
+                       const std::function<bool()>& done) {
+  if (!lockstep_) return cv_.wait_until(lock, deadline, done);
+  while (!done() && clock_->now() < deadline) {
+    lock.unlock();
+    pump(deadline);
+    lock.lock();
+  }
+  return done();
+}
+
+void Session::idle(milliseconds d) {
+  std::lock_guard<std::mutex> call(call_mutex_);
+  const Clock::time_point until = clock_->now() + d;
+  if (!lockstep_) {
+    clock_->sleep_until(until);
+    return;
+  }
+  std::unique_lock<std::mutex> lock(mutex_);
+  (void)wait_for(lock, until, [] { return false; });
 }
 
 void Session::send_heartbeat() {
@@ -226,7 +261,7 @@ void Session::handle_heartbeat(const proto::Heartbeat& hb, uint8_t seq, Clock::t
 }
 
 void Session::handle_frame(const proto::Frame& frame) {
-  const Clock::time_point now = Clock::now();
+  const Clock::time_point now = clock_->now();
   std::lock_guard<std::mutex> lock(mutex_);
   // Before any answer becomes visible, so a caller that got one also sees what preceded it.
   rx_totals_ = rx_.counters();
@@ -339,8 +374,7 @@ uint8_t Session::send_with(const Encoder& encode, std::optional<uint8_t> seq, ui
 
 bool Session::wait_answer(std::unique_lock<std::mutex>& lock, Clock::time_point deadline,
                           bool or_dead) {
-  cv_.wait_until(lock, deadline,
-                 [&] { return pending_.answered || port_gone_ || (or_dead && dead_); });
+  (void)wait_for(lock, deadline, [&] { return pending_.answered || port_gone_ || (or_dead && dead_); });
   return pending_.answered;
 }
 
@@ -369,7 +403,7 @@ std::string Session::hello_refusal(const proto::Nack& nack) const {
 }
 
 void Session::handshake(bool fresh_port) {
-  const Clock::time_point t0 = Clock::now();
+  const Clock::time_point t0 = clock_->now();
   std::unique_lock<std::mutex> lock(mutex_);
   session_up_ = false;
   dead_ = false;
@@ -379,7 +413,7 @@ void Session::handshake(bool fresh_port) {
   // that never sends one still gets its HELLOs below.
   const uint64_t heartbeats_before = heartbeats_rx_;
   if (fresh_port)
-    cv_.wait_until(lock, t0 + options_.first_heartbeat_wait,
+    (void)wait_for(lock, t0 + options_.first_heartbeat_wait,
                    [&] { return heartbeats_rx_ > heartbeats_before || port_gone_; });
   pending_ = Pending{};
   pending_.active = true;
@@ -406,7 +440,7 @@ void Session::handshake(bool fresh_port) {
     try {
       (void)send_with(encoder_of(hello), std::nullopt, 0, [&](uint8_t seq) {
         pending_.seqs.push_back(seq);
-        pending_.hellos.push_back({seq, hello.nonce, challenge, Clock::now()});
+        pending_.hellos.push_back({seq, hello.nonce, challenge, clock_->now()});
       });
     } catch (const LinkError& e) {
       lock.lock();
@@ -423,7 +457,7 @@ void Session::handshake(bool fresh_port) {
       const uint32_t now_challenge = last_heartbeat_ ? last_heartbeat_->challenge : 0;
       return refused != pending_.hellos.end() && refused->challenge != now_challenge;
     };
-    const Clock::time_point deadline = Clock::now() + wait;
+    const Clock::time_point deadline = clock_->now() + wait;
     bool answered = wait_answer(lock, deadline, false);
     while (answered && stale_refusal()) {
       pending_.nack.reset();
@@ -441,7 +475,7 @@ void Session::handshake(bool fresh_port) {
     const proto::Capabilities caps = *pending_.caps;
     refused_ = caps.protocol_version != proto::kProtocolVersion || caps.schema_hash != proto::kSchemaHash;
     if (refused_) fail(name_ + ": " + mismatch_text(caps.protocol_version, caps.schema_hash));
-    rtt_.add(ms_between(pending_.hello_sent, Clock::now()));
+    rtt_.add(ms_between(pending_.hello_sent, clock_->now()));
     // A reset cause that changed says the board restarted even when no heartbeat showed it.
     if (had_caps && previous_reset_cause != caps.reset_cause && !restart_seen_) {
       ++board_restarts_;
@@ -459,7 +493,7 @@ void Session::handshake(bool fresh_port) {
     dead_ = false;
     dead_reason_.clear();
     restart_seen_ = link_timeout_seen_ = false;
-    session_start_ = last_board_heartbeat_ = Clock::now();
+    session_start_ = last_board_heartbeat_ = clock_->now();
     return;
   }
   if (port_gone_) fail(named(dead_reason_));
@@ -488,18 +522,20 @@ void Session::reconnect(const std::string& why) {
       transport_.reset();
     }
     // A USB adapter that was unplugged or reset needs a moment to re-enumerate.
-    const Clock::time_point deadline = Clock::now() + options_.first_heartbeat_wait;
+    const Clock::time_point deadline = clock_->now() + options_.first_heartbeat_wait;
     for (;;) {
       try {
         std::unique_ptr<Transport> t = factory_();
+        // A clock that changed would move time backwards, or stop it, under every wait.
+        if (&t->clock() != clock_) throw std::logic_error("session: the re-opened " + t->describe() + " runs on another clock");
         std::lock_guard<std::mutex> wlock(write_mutex_);
         transport_ = std::move(t);
         name_ = transport_->describe();
         break;
       } catch (const LinkError& e) {
-        if (Clock::now() >= deadline)
+        if (clock_->now() >= deadline)
           throw LinkError(named(why) + "; re-opening failed: " + e.what());
-        std::this_thread::sleep_for(milliseconds(100));
+        clock_->sleep_until(clock_->now() + milliseconds(100));
       }
     }
     {

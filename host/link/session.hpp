@@ -1,7 +1,9 @@
 #pragma once
-// A session with one board over one transport: handshake, heartbeats from a background thread,
-// one JOINT_COMMAND answered by one SENSOR_SAMPLE (re-sent with its seq when the answer is late),
-// e-stop, and re-handshake when the link dies. Waits follow the measured round trip.
+// A session with one board over one transport: handshake, heartbeats, one JOINT_COMMAND answered
+// by one SENSOR_SAMPLE (re-sent with its seq when the answer is late), e-stop, and re-handshake
+// when the link dies. Waits follow the measured round trip. All time is the transport's clock():
+// on the wall clock a background thread reads and beats; on a lockstep clock (a board simulated in
+// this process) the thread that waits does, so host and board share one simulated time.
 // Nothing here writes to stdout (the CLI owns it); every failure is a LinkError with a message.
 #include <chrono>
 #include <condition_variable>
@@ -15,6 +17,7 @@
 #include <vector>
 
 #include "common/frame.hpp"
+#include "host/link/clock.hpp"
 #include "host/link/robot.hpp"
 #include "host/link/rtt_estimator.hpp"
 #include "host/link/transport.hpp"
@@ -80,6 +83,10 @@ class Session final : public Robot {
   void stop() noexcept override;
   void resume() override;
   std::string describe() const override;
+  // Lets `d` pass on the session's clock with the link kept up (heartbeats out, the board's read):
+  // the wall clock sleeps while the reader thread works; a lockstep clock runs the link meanwhile.
+  void idle(std::chrono::milliseconds d);
+  Clock& clock() const { return *clock_; }
 
   // CONFIG_GET / CONFIG_SET; both return the value the board holds afterwards. A refused key or
   // value is a LinkError naming both (the board keeps its old value). Setting HeartbeatTimeoutMs
@@ -112,8 +119,6 @@ class Session final : public Robot {
   bool alive() const;
 
  private:
-  using Clock = std::chrono::steady_clock;
-
   struct HelloSent {
     uint8_t seq;
     uint32_t nonce;
@@ -150,6 +155,15 @@ class Session final : public Robot {
   void start_reader();
   void stop_reader();
   void reader_loop();
+  // One slice of the link's work, ending at `until` at the latest: reads what came (waking for the
+  // next heartbeat on time), judges the board's silence, beats when a heartbeat is due. A vanished
+  // port sets port_gone_. On the reader thread, or in lockstep on the thread that waits.
+  void pump(Clock::time_point until);
+  // Under mutex_ (held by `lock`): waits until `done()` or `deadline` on clock_; lockstep pumps the
+  // link meanwhile. Returns done().
+  bool wait_for(std::unique_lock<std::mutex>& lock, Clock::time_point deadline,
+                const std::function<bool()>& done);
+  long long ms_since(Clock::time_point t0) const;
   void handle_frame(const proto::Frame& frame);
   void handle_heartbeat(const proto::Heartbeat& hb, uint8_t seq, Clock::time_point now);
   void send_heartbeat();
@@ -203,6 +217,8 @@ class Session final : public Robot {
   static std::string answer_text(const Pending& p);
 
   std::string name_;  // the transport's describe(), for messages
+  Clock* clock_;      // the transport's; every re-opened transport answers the same one
+  bool lockstep_;     // clock_->lockstep(): no reader thread
   TransportFactory factory_;
   SessionOptions options_;
 
@@ -256,7 +272,9 @@ class Session final : public Robot {
 
   bool reader_stop_ = false;  // under mutex_
   std::thread reader_;
-  proto::FrameReceiver rx_;   // reader thread only
+  // The reading thread's only (the reader, or in lockstep the one waiting).
+  proto::FrameReceiver rx_;
+  Clock::time_point next_heartbeat_{};
 };
 
 }  // namespace gaitlab::host

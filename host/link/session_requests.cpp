@@ -51,7 +51,7 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
   request.config_key = config_key;
   request.set_value = set_value;
   const std::string what = proto::msg_type_name(type);
-  const Clock::time_point t_first = Clock::now();
+  const Clock::time_point t_first = clock_->now();
   std::optional<uint8_t> seq;  // of the first copy; a JOINT_COMMAND keeps it
   bool armed = false;          // pending_ holds this request (a handshake replaces it)
   bool rehandshaken = false;
@@ -88,11 +88,11 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
     if (why.empty()) {
       std::unique_lock<std::mutex> lock(mutex_);
       const milliseconds copy_wait = backoff_wait(attempt, first_wait(), options_.command_timeout);
-      if (wait_answer(lock, Clock::now() + copy_wait + extra, true)) {
+      if (wait_answer(lock, clock_->now() + copy_wait + extra, true)) {
         pending_.active = false;
         const Pending got = pending_;
         if (!got.nack || got.nack->status != proto::Status::NoSession) {
-          const double elapsed_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_first).count();
+          const double elapsed_ms = std::chrono::duration<double, std::milli>(clock_->now() - t_first).count();
           if (got.copies == 1 && !rehandshaken) {
             rtt_.add(std::max(0.0, elapsed_ms - double(extra.count())));
             backed_off_ = milliseconds(0);
@@ -118,7 +118,7 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
         }
         why = "no answer to " + what + " seq " + seq_text(pending_.seqs) + " in " +
               std::to_string(attempt + 1) + " copies over " +
-              std::to_string(std::chrono::duration_cast<milliseconds>(Clock::now() - t_first).count()) + " ms";
+              std::to_string(std::chrono::duration_cast<milliseconds>(clock_->now() - t_first).count()) + " ms";
       }
       pending_.active = false;
     }

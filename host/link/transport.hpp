@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "host/link/clock.hpp"
 #include "host/link/robot.hpp"
 
 namespace gaitlab::host {
@@ -16,10 +17,14 @@ class Transport {
   virtual ~Transport() = default;
   // Writes all of `data` or throws LinkError (port gone, socket closed).
   virtual void write(const uint8_t* data, size_t len) = 0;
-  // Waits up to `timeout` for bytes; returns 0 on timeout; throws LinkError when the port is gone.
+  // Waits up to `timeout` of clock() for bytes; returns 0 on timeout; throws LinkError when the
+  // port is gone. On a lockstep clock this wait is what moves the time.
   virtual size_t read_some(uint8_t* buf, size_t cap, std::chrono::milliseconds timeout) = 0;
   // e.g. "serial /dev/ttyUSB0 @ 250000" or "tcp 192.168.1.20:5760".
   virtual std::string describe() const = 0;
+  // The time the far end lives in: the wall clock for a port, a simulated one for a board
+  // simulated in this process. Every transport a session re-opens must answer the same clock.
+  virtual Clock& clock() { return steady_clock(); }
 };
 
 constexpr uint32_t kDefaultBaud = 250000;

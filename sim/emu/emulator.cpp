@@ -152,6 +152,16 @@ void Emulator::reset_world(uint64_t seed) {
 
 double Emulator::sim_time_s() const { return static_cast<double>(impl_->hal.now_us()) * 1e-6; }
 
+uint64_t Emulator::now_us() const { return impl_->hal.now_us(); }
+
+uint64_t Emulator::run_until_us(uint64_t until_us) {
+  while (impl_->hal.now_us() < until_us && impl_->hal.pending_for_host() == 0) {
+    impl_->hal.step_physics();
+    poll_node();
+  }
+  return impl_->hal.now_us();
+}
+
 uint64_t Emulator::physics_steps() const { return impl_->hal.physics_steps(); }
 
 void Emulator::run_command_lockstep() {

@@ -5,17 +5,23 @@
 // cannot tell it from hardware.
 //
 // Timing.
-//   LOCKSTEP (default): physics steps only while a command executes (plus, on the Mega, a fixed
-//     20 ms settle before the sample), as fast as the CPU allows, whatever the wall time; so the sequence
-//     of samples is a pure function of the seed and the commands. While idle the physics is frozen
-//     and the sim clock advances by the wall time passed to advance(), so heartbeats flow and the
-//     watchdog fires when the host is silent.
-//     Keepalive: while advance() runs a command the host cannot speak (it is blocked in advance(),
-//     or its bytes wait in the pty), so the emulator refreshes the node's watchdog on the host's
-//     behalf every heartbeat period of sim time, with a HEARTBEAT frame of its own into the node's
-//     receive queue. A command longer than the heartbeat timeout would otherwise always fault.
-//     For the same reason a frame the host sends while a command runs (an ESTOP, say) is handled
-//     when the command has completed, which takes little wall time.
+//   SHARED CLOCK (hostd in-process, run_until_us): the host's session waits on the emulator's own
+//     clock, so host timers, the node's clock and the physics are one simulated time: physics
+//     steps whenever that time moves, the host's heartbeats arrive when their time comes, and
+//     time moves only while the host waits for the board. Deterministic for a seed and the
+//     host's calls; nothing is injected on the host's behalf.
+//   LOCKSTEP (advance()'s default, for gaitlab-emu behind a pty, whose host lives on the wall
+//     clock): physics steps only while a command executes (plus, on the Mega, a fixed 20 ms
+//     settle before the sample), as fast as the CPU allows, whatever the wall time; so the
+//     sequence of samples is a pure function of the seed and the commands. While idle the physics
+//     is frozen and the sim clock advances by the wall time passed to advance(), so heartbeats
+//     flow and the watchdog fires when the host is silent.
+//     Keepalive: while advance() runs a command the host across the pty cannot speak (its bytes
+//     wait in the pty), so the emulator refreshes the node's watchdog on the host's behalf every
+//     heartbeat period of sim time, with a HEARTBEAT frame of its own into the node's receive
+//     queue. A command longer than the heartbeat timeout would otherwise always fault. For the
+//     same reason a frame the host sends while a command runs (an ESTOP, say) is handled when the
+//     command has completed, which takes little wall time. The shared clock needs none of this.
 //   REALTIME: physics and the sim clock follow the wall clock (advance() steps floor(elapsed/dt)).
 //
 // Events (the sink gets one JSON object each; every one carries "sim_time_s"):
@@ -62,6 +68,11 @@ class Emulator {
   void receive_from_host(const uint8_t* data, size_t len);
   size_t take_for_host(uint8_t* out, size_t cap);  // bytes the node sent
   void advance(double wall_elapsed_s);
+  // Shared clock: runs node and physics one step at a time until the clock reaches `until_us` or
+  // the node has bytes for the host (then at once). Returns the clock, which may pass `until_us`
+  // by less than a physics step.
+  uint64_t run_until_us(uint64_t until_us);
+  uint64_t now_us() const;
   bool executing() const;  // a command is in flight
   void set_event_sink(std::function<void(const nlohmann::json&)> sink);
 
