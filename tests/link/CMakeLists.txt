@@ -1,17 +1,17 @@
 # tests/link: transports and the session against a scripted fake board on a pty (and a loopback
 # TCP socket). Integration: real ptys, threads and wall-clock timeouts.
 gaitlab_add_test(test_link LABEL integration
-  SOURCES test_link.cpp fake_board.cpp baud_readback.cpp
+  SOURCES test_link.cpp fake_board.cpp sim_wire.cpp baud_readback.cpp
   LIBS gaitlab_link gaitlab_common util)
 
 # Losses and latency on picked frames (faulty_transport.hpp): retransmission, re-handshakes, auth.
 gaitlab_add_test(test_session_recovery LABEL integration
-  SOURCES test_session_recovery.cpp fake_board.cpp faulty_transport.cpp
+  SOURCES test_session_recovery.cpp fake_board.cpp sim_wire.cpp
   LIBS gaitlab_link gaitlab_common util)
 
 # The same session against the real node core (firmware/core) behind a pty.
 gaitlab_add_test(test_link_node LABEL integration
-  SOURCES test_link_node.cpp faulty_transport.cpp
+  SOURCES test_link_node.cpp sim_wire.cpp
   LIBS gaitlab_link gaitlab_node gaitlab_common util)
 
 # What a read of nothing means on a tty and on a socket (real ptys).

@@ -11,44 +11,21 @@
 namespace gaitlab::test {
 
 namespace proto = gaitlab::proto;
-using Clock = std::chrono::steady_clock;
 
-FakeBoard::FakeBoard(int fd, bool is_socket, const BoardScript& script)
-    : fd_(fd), is_socket_(is_socket), script_(script), thread_([this] { run(); }) {}
-
-FakeBoard::~FakeBoard() {
-  stop_ = true;
-  thread_.join();
-}
-
-void FakeBoard::send_bytes(const uint8_t* data, size_t len) {
-  std::lock_guard<std::mutex> lock(write_mutex_);
-  size_t done = 0;
-  while (done < len) {
-    const ssize_t n = is_socket_ ? ::send(fd_, data + done, len - done, MSG_NOSIGNAL)
-                                 : ::write(fd_, data + done, len - done);
-    if (n <= 0) return;  // the host went away; the test's assertions will say so
-    done += static_cast<size_t>(n);
-  }
-}
+FakeBoard::FakeBoard(const BoardScript& script, Send send) : script_(script), send_(std::move(send)) {}
 
 template <typename T>
 void FakeBoard::send(const T& msg) {
   uint8_t buf[proto::kMaxWireFrame];
-  size_t n = 0;
-  {
-    std::lock_guard<std::mutex> lock(write_mutex_);
-    n = tx_.write(msg, buf, sizeof buf);
-  }
-  send_bytes(buf, n);
+  const size_t n = tx_.write(msg, buf, sizeof buf);
+  send_(buf, n);
 }
 
 void FakeBoard::send_fault(proto::FaultCode code) { send(proto::Fault{code, 0}); }
 
 void FakeBoard::end_session(bool restart) {
-  end_request_ = restart ? 2 : 1;
-  // Returns once the board's thread has applied it, so what the test sends next finds it ended.
-  while (end_request_ != 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  session_ = false;
+  if (restart) start_ = now_;
 }
 
 std::vector<FakeBoard::CommandSeen> FakeBoard::commands_seen() const {
@@ -56,42 +33,41 @@ std::vector<FakeBoard::CommandSeen> FakeBoard::commands_seen() const {
   return seen_;
 }
 
-void FakeBoard::run() {
-  Clock::time_point next_heartbeat = Clock::now();
-  start_ = Clock::now();
-  uint8_t buf[256];
-  while (!stop_) {
-    if (const int end = end_request_.exchange(0)) {
-      session_ = false;
-      if (end == 2) start_ = Clock::now();
-    }
-    pollfd p{fd_, POLLIN, 0};
-    if (::poll(&p, 1, 5) > 0 && (p.revents & POLLIN)) {
-      const ssize_t n = ::read(fd_, buf, sizeof buf);
-      for (ssize_t i = 0; i < n; ++i)
-        if (rx_.push(buf[i])) handle(rx_.frame());
-    }
-    const Clock::time_point now = Clock::now();
-    if (session_) {
-      const long long gap =
-          std::chrono::duration_cast<std::chrono::milliseconds>(now - last_host_frame_).count();
-      if (gap > longest_host_gap_ms) longest_host_gap_ms = gap;
-    }
-    if (script_.heartbeats && !mute_heartbeats && now >= next_heartbeat) {
-      proto::Heartbeat hb{};
-      hb.state = session_ ? proto::NodeState::Ready : proto::NodeState::NoSession;
-      hb.bad_frames = rx_.counters().bad_frames();
-      hb.uptime_ms = static_cast<uint32_t>(
-          std::chrono::duration_cast<std::chrono::milliseconds>(now - start_).count());
-      hb.challenge = script_.secret.empty() ? 0 : challenge_;
-      send(hb);
-      next_heartbeat = now + script_.heartbeat_period;
-    }
+std::vector<FakeBoard::TimePoint> FakeBoard::host_heartbeat_times() const {
+  std::lock_guard<std::mutex> lock(seen_mutex_);
+  return heartbeat_times_;
+}
+
+void FakeBoard::receive(const uint8_t* data, size_t len, TimePoint now) {
+  now_ = now;
+  for (size_t i = 0; i < len; ++i)
+    if (rx_.push(data[i])) handle(rx_.frame(), now);
+}
+
+void FakeBoard::tick(TimePoint now) {
+  now_ = now;
+  if (!started_) {
+    started_ = true;
+    start_ = next_heartbeat_ = now;
+  }
+  if (session_) {
+    const long long gap = std::chrono::duration_cast<std::chrono::milliseconds>(now - last_host_frame_).count();
+    if (gap > longest_host_gap_ms) longest_host_gap_ms = gap;
+  }
+  if (script_.heartbeats && !mute_heartbeats && now >= next_heartbeat_) {
+    proto::Heartbeat hb{};
+    hb.state = session_ ? proto::NodeState::Ready : proto::NodeState::NoSession;
+    hb.bad_frames = rx_.counters().bad_frames();
+    hb.uptime_ms = static_cast<uint32_t>(std::chrono::duration_cast<std::chrono::milliseconds>(now - start_).count());
+    hb.challenge = script_.secret.empty() ? 0 : challenge_;
+    send(hb);
+    last_heartbeat_at_ = now;
+    next_heartbeat_ = now + script_.heartbeat_period;
   }
 }
 
-void FakeBoard::handle(const proto::Frame& frame) {
-  last_host_frame_ = Clock::now();
+void FakeBoard::handle(const proto::Frame& frame, TimePoint now) {
+  last_host_frame_ = now;
   switch (frame.header.type) {
     case proto::MsgType::Hello: {
       proto::Hello hello{};
@@ -142,16 +118,19 @@ void FakeBoard::handle(const proto::Frame& frame) {
       session_ = true;
       return;
     }
-    case proto::MsgType::Heartbeat:
+    case proto::MsgType::Heartbeat: {
       ++host_heartbeats;
+      std::lock_guard<std::mutex> lock(seen_mutex_);
+      heartbeat_times_.push_back(now);
       return;
+    }
     case proto::MsgType::JointCommand: {
       proto::JointCommand cmd{};
       if (!proto::decode_frame(frame, cmd)) return;
       ++commands;
       {
         std::lock_guard<std::mutex> lock(seen_mutex_);
-        seen_.push_back({frame.header.seq, frame.header.flags, hellos.load()});
+        seen_.push_back({frame.header.seq, frame.header.flags, hellos.load(), now});
       }
       if (!session_) {
         send(proto::Nack{frame.header.seq, proto::MsgType::JointCommand, proto::Status::NoSession,
@@ -190,9 +169,9 @@ void FakeBoard::handle(const proto::Frame& frame) {
       }
       if (script_.garbage_before_sample) {
         const uint8_t garbage[] = {0x05, 0xde, 0xad, 0xbe, 0x00, 0x41, 0x42, 0x00, 0xff, 0x13, 0x37};
-        send_bytes(garbage, sizeof garbage);
+        send_(garbage, sizeof garbage);
         const uint8_t end[] = {0x00};
-        send_bytes(end, 1);
+        send_(end, 1);
       }
       s.sample_counter = ++sample_counter_;
       s.device_time_us = sample_counter_ * 10000u;
@@ -236,6 +215,48 @@ void FakeBoard::handle(const proto::Frame& frame) {
       return;
     default:
       return;
+  }
+}
+
+// --- FdBoard ---------------------------------------------------------------------------------------
+
+FdBoard::FdBoard(int fd, bool is_socket, const BoardScript& script)
+    : fd_(fd), is_socket_(is_socket),
+      board_(script, [this](const uint8_t* data, size_t len) { send_bytes(data, len); }),
+      thread_([this] { run(); }) {}
+
+FdBoard::~FdBoard() {
+  stop_ = true;
+  thread_.join();
+}
+
+void FdBoard::send_bytes(const uint8_t* data, size_t len) {
+  size_t done = 0;
+  while (done < len) {
+    const ssize_t n = is_socket_ ? ::send(fd_, data + done, len - done, MSG_NOSIGNAL)
+                                 : ::write(fd_, data + done, len - done);
+    if (n <= 0) return;  // the host went away; the test's assertions will say so
+    done += static_cast<size_t>(n);
+  }
+}
+
+void FdBoard::send_fault(proto::FaultCode code) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  board_.send_fault(code);
+}
+
+void FdBoard::run() {
+  uint8_t buf[256];
+  while (!stop_) {
+    pollfd p{fd_, POLLIN, 0};
+    const bool readable = ::poll(&p, 1, 5) > 0 && (p.revents & POLLIN);
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto now = std::chrono::steady_clock::now();
+    if (readable) {
+      const ssize_t n = ::read(fd_, buf, sizeof buf);
+      if (n > 0) board_.receive(buf, static_cast<size_t>(n), now);
+    }
+    board_.tick(now);
   }
 }
 

@@ -1,9 +1,10 @@
 #pragma once
-// A scripted board on the far end of a descriptor (a pty master or an accepted socket), written
-// with common/frame.hpp only, so the session is tested against the wire format and not itself.
+// A scripted board, written with common/frame.hpp only, so the session is tested against the wire
+// format and not itself.
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -34,27 +35,32 @@ struct BoardScript {
   uint16_t owner_port = 0;
 };
 
+// The board's logic alone: it reads the host's bytes, answers through `send`, and beats on tick(),
+// at the times its driver gives (a SimWire's simulated clock, or FdBoard's wall clock).
 class FakeBoard {
-  using Clock = std::chrono::steady_clock;
-
  public:
-  FakeBoard(int fd, bool is_socket, const BoardScript& script);
-  ~FakeBoard();
-  FakeBoard(const FakeBoard&) = delete;
-  FakeBoard& operator=(const FakeBoard&) = delete;
+  using TimePoint = std::chrono::steady_clock::time_point;
+  using Send = std::function<void(const uint8_t*, size_t)>;
+
+  FakeBoard(const BoardScript& script, Send send);
+
+  void receive(const uint8_t* data, size_t len, TimePoint now);
+  void tick(TimePoint now);  // heartbeats; the longest gap between the host's frames
 
   void send_fault(gaitlab::proto::FaultCode code);
   // The board's session ends as its watchdog would end it (uptime goes on), or as a reset does
   // (uptime starts again from 0); either way its heartbeats say no_session until the next HELLO.
-  // Returns once the board applied it.
   void end_session(bool restart);
 
   struct CommandSeen {
     uint8_t seq;
     uint8_t flags;
     int hellos_before;  // HELLOs the board had received when the command came
+    TimePoint at;
   };
   std::vector<CommandSeen> commands_seen() const;
+  std::vector<TimePoint> host_heartbeat_times() const;
+  TimePoint last_heartbeat_at() const { return last_heartbeat_at_; }  // the board's own
 
   std::atomic<bool> mute_heartbeats{false};  // a board that hangs but keeps its port open
 
@@ -70,29 +76,51 @@ class FakeBoard {
   std::atomic<long long> longest_host_gap_ms{0};
 
  private:
-  void run();
-  void handle(const gaitlab::proto::Frame& frame);
+  void handle(const gaitlab::proto::Frame& frame, TimePoint now);
   template <typename T> void send(const T& msg);
-  void send_bytes(const uint8_t* data, size_t len);
 
-  int fd_;
-  bool is_socket_;
   BoardScript script_;
+  Send send_;
   gaitlab::proto::FrameReceiver rx_;
   gaitlab::proto::FrameWriter tx_;
-  std::mutex write_mutex_;
-  std::atomic<bool> stop_{false};
+  bool started_ = false;
   bool session_ = false;
-  std::atomic<int> end_request_{0};  // 1 = watchdog, 2 = restart; applied by the board's thread
-  Clock::time_point start_{};
+  TimePoint now_{};
+  TimePoint start_{};
+  TimePoint next_heartbeat_{};
+  TimePoint last_heartbeat_at_{};
   uint32_t challenge_ = 0x1234abcdu;
   bool executed_any_ = false;
   uint8_t last_executed_seq_ = 0;
   int16_t positions_[gaitlab::proto::kMaxJoints] = {};
   mutable std::mutex seen_mutex_;
   std::vector<CommandSeen> seen_;
-  Clock::time_point last_host_frame_{};
+  std::vector<TimePoint> heartbeat_times_;
+  TimePoint last_host_frame_{};
   uint32_t sample_counter_ = 0;
+};
+
+// A FakeBoard on the far end of a real descriptor (a pty master or an accepted socket), on its own
+// thread and the wall clock: for the tests of the real ports and of the session's reader thread.
+class FdBoard {
+ public:
+  FdBoard(int fd, bool is_socket, const BoardScript& script);
+  ~FdBoard();
+  FdBoard(const FdBoard&) = delete;
+  FdBoard& operator=(const FdBoard&) = delete;
+  FakeBoard& board() { return board_; }
+  // Under the board thread's lock.
+  void send_fault(gaitlab::proto::FaultCode code);
+
+ private:
+  void run();
+  void send_bytes(const uint8_t* data, size_t len);
+
+  int fd_;
+  bool is_socket_;
+  std::mutex mutex_;
+  FakeBoard board_;
+  std::atomic<bool> stop_{false};
   std::thread thread_;
 };
 
