@@ -11,7 +11,7 @@
 
 namespace gaitlab::test {
 
-struct SimRig final : SimDevice {
+struct SimRig : SimDevice {
   host::SimClock own_clock;
   host::SimClock& clock;  // own_clock, or another rig's: two ports of one machine
   std::shared_ptr<LinkFaults> faults = std::make_shared<LinkFaults>();

@@ -1,15 +1,13 @@
 // The session on a lossy or slow link, against the scripted fake board: what is re-sent, how, and
-// what a failure says. Losses are picked frames (faulty_transport.hpp), not random ones.
+// what a failure says. Losses are picked frames (sim_wire.hpp), not random ones, and time is
+// simulated (sim_rig.hpp): every wait and count below is exact.
 #include <catch2/catch.hpp>
 #include <atomic>
 #include <chrono>
 #include <functional>
-#include <thread>
 
-#include "fake_board.hpp"
-#include "faulty_transport.hpp"
 #include "host/link/session.hpp"
-#include "raw_pty.hpp"
+#include "sim_rig.hpp"
 
 namespace {
 
@@ -19,13 +17,11 @@ using gaitlab::host::Session;
 using gaitlab::host::SessionOptions;
 using gaitlab::test::BoardScript;
 using gaitlab::test::FakeBoard;
-using gaitlab::test::LinkFaults;
+using gaitlab::test::SimRig;
+using gaitlab::test::idle_until;
 using gaitlab::test::lose_first;
 namespace proto = gaitlab::proto;
-using Clock = std::chrono::steady_clock;
 
-// Short waits where they cost time on every lost frame, generous ones where an answer is due: a
-// loaded machine may add a spurious copy (so counts of copies are lower bounds) but no failure.
 SessionOptions quick_options() {
   SessionOptions o;
   o.first_heartbeat_wait = 1000ms;
@@ -37,25 +33,11 @@ SessionOptions quick_options() {
 
 bool flagged(const FakeBoard::CommandSeen& c) { return c.flags & proto::kFlagRetransmit; }
 
-// A fake board on a pty, reached through a faulty transport.
-struct Rig {
-  gaitlab::test::RawPty pty;
-  std::shared_ptr<LinkFaults> faults = std::make_shared<LinkFaults>();
-  FakeBoard board;
-  explicit Rig(const BoardScript& script = {}) : board(pty.master, false, script) {}
-  std::unique_ptr<Session> open(const SessionOptions& o = quick_options()) {
-    return Session::open(gaitlab::test::make_faulty_transport(gaitlab::host::open_transport(pty.name), faults), o);
-  }
+// The scripted board on a simulated line whose faults the test picks.
+struct Rig : SimRig {
+  using SimRig::SimRig;
+  std::unique_ptr<Session> open(const SessionOptions& o = quick_options()) { return SimRig::open(o); }
 };
-
-bool eventually(const std::function<bool()>& done, std::chrono::milliseconds limit) {
-  const auto deadline = Clock::now() + limit;
-  while (Clock::now() < deadline) {
-    if (done()) return true;
-    std::this_thread::sleep_for(5ms);
-  }
-  return done();
-}
 
 proto::JointCommand nudge(int16_t steps) {
   proto::JointCommand cmd{};
@@ -79,8 +61,8 @@ TEST_CASE("a lost JOINT_COMMAND is re-sent with its seq and the retransmit flag"
   for (const auto& c : seen) CHECK(flagged(c));  // the first copy never arrived
   for (const auto& c : seen) CHECK(c.seq == seen[0].seq);
   CHECK(rig.faults->dropped_to_board == 1);
-  CHECK(session->stats().retransmits >= 1);
-  CHECK(session->stats().timeouts >= 1);
+  CHECK(session->stats().retransmits == 1);
+  CHECK(session->stats().timeouts == 1);
   CHECK(session->stats().reconnects == 0);
   CHECK(rig.board.moves == 1);
 }
@@ -92,11 +74,11 @@ TEST_CASE("a lost SENSOR_SAMPLE is answered again by a copy and the relative mov
   const gaitlab::host::RobotSample s = session->command(nudge(25));
   CHECK(s.positions == std::vector<int16_t>{25, -25});
   const auto seen = rig.board.commands_seen();
-  REQUIRE(seen.size() >= 2);
+  REQUIRE(seen.size() == 2);
   CHECK_FALSE(flagged(seen[0]));
   for (size_t i = 1; i < seen.size(); ++i) CHECK((flagged(seen[i]) && seen[i].seq == seen[0].seq));
   CHECK(rig.board.moves == 1);
-  CHECK(rig.board.duplicates_answered >= 1);
+  CHECK(rig.board.duplicates_answered == 1);
   // The next command is a new one: a new seq, no flag, and it moves.
   CHECK(session->command(nudge(5)).positions == std::vector<int16_t>{30, -30});
   CHECK(rig.board.moves == 2);
@@ -119,7 +101,7 @@ TEST_CASE("a new command never reuses the previous command's seq, so its lost fi
     return true;
   });
   const int just_before = (first_seq + 255) % 256;
-  REQUIRE(eventually([&] { return last_seq->load() == just_before; }, 20s));
+  REQUIRE(idle_until(*session, [&] { return last_seq->load() == just_before; }, 20s));
   lose_next_command->store(true);
   CHECK(session->command(nudge(5)).positions == std::vector<int16_t>{15, -15});
   CHECK(rig.board.moves == 2);
@@ -131,7 +113,7 @@ TEST_CASE("five lost copies of a command in a row cost no reconnect", "[link][re
   auto session = rig.open();
   rig.faults->drop_to_board(lose_first(proto::MsgType::JointCommand, 5));
   CHECK(session->command(nudge(1)).positions == std::vector<int16_t>{1, -1});
-  CHECK(session->stats().retransmits >= 5);
+  CHECK(session->stats().retransmits == 5);
   CHECK(session->stats().reconnects == 0);
   CHECK(rig.board.hellos == 1);
 }
@@ -143,13 +125,14 @@ TEST_CASE("answers to re-sent commands do not feed the round-trip estimate", "[l
   rig.faults->drop_to_board([](const proto::Frame& f) {
     return f.header.type == proto::MsgType::JointCommand && !(f.header.flags & proto::kFlagRetransmit);
   });
-  const auto t0 = Clock::now();
+  const auto t0 = rig.clock.now();
   for (int i = 0; i < 20; ++i) CHECK(session->command(nudge(1)).positions.size() == 2);
-  // ~150 ms each; waits that fed on themselves took 18 s (doubling to the 1 s cap).
-  CHECK(Clock::now() - t0 < 8s);
-  CHECK(session->stats().retransmits >= 20);
-  // The HELLO's clean round trip on a pty, not the 150 ms waits each answer came after.
-  CHECK(session->stats().rtt_ms < 100.0);
+  // 150 ms each (the floor, then Karn's backed-off start); waits that fed on themselves took 18 s
+  // (doubling to the 1 s cap).
+  CHECK(rig.ms_since(t0) == 20 * 150);
+  CHECK(session->stats().retransmits == 20);
+  // The HELLO's clean round trip (an instant here), not the 150 ms waits each answer came after.
+  CHECK(session->stats().rtt_ms == 0.0);
   CHECK(session->stats().reconnects == 0);
 }
 
@@ -189,12 +172,12 @@ TEST_CASE("CLEAR_ESTOP and CONFIG_SET are re-sent when their answers are lost", 
   auto session = rig.open();
   rig.faults->drop_to_host(lose_first(proto::MsgType::Ack, 1));
   session->resume();
-  CHECK(rig.board.clear_estops >= 2);
+  CHECK(rig.board.clear_estops == 2);
   rig.faults->drop_to_host(lose_first(proto::MsgType::ConfigValue, 1));
   CHECK(session->config_set(proto::ConfigKey::HeartbeatTimeoutMs, 200) == 200);
   rig.faults->drop_to_board(lose_first(proto::MsgType::ConfigGet, 1));
   CHECK(session->config_get(proto::ConfigKey::HeartbeatTimeoutMs) == 200);
-  CHECK(session->stats().retransmits >= 3);
+  CHECK(session->stats().retransmits == 3);
   CHECK(session->stats().reconnects == 0);
 }
 
@@ -223,13 +206,13 @@ TEST_CASE("a round trip longer than the HELLO timeout still opens the session, h
   rig.faults->set_delay(350ms);
   SessionOptions o;  // the defaults: 500 ms per HELLO, shorter than the 700 ms round trip
   auto session = rig.open(o);
-  CHECK(session->stats().rtt_ms >= 650.0);
+  CHECK(session->stats().rtt_ms == Approx(700.0));
   // The second HELLO went out before the first's CAPABILITIES came; it reaches the board later.
-  CHECK(eventually([&] { return rig.board.hellos >= 2; }, 2s));
+  CHECK(idle_until(*session, [&] { return rig.board.hellos >= 2; }, 2s));
   session->resume();
   CHECK(session->command(nudge(3)).positions == std::vector<int16_t>{3, -3});
   // The board's session began when the first HELLO arrived, a round trip before the host knew.
-  CHECK(rig.board.longest_host_gap_ms < 200);
+  CHECK(rig.board.longest_host_gap_ms <= 25);  // never longer than one heartbeat period
   CHECK(session->stats().reconnects == 0);
   CHECK(session->stats().retransmits == 0);  // waits follow the measured round trip
 }
@@ -241,7 +224,7 @@ TEST_CASE("a board watchdog and a board restart are told apart and both re-hands
 
   rig.board.send_fault(proto::FaultCode::LinkTimeout);
   rig.board.end_session(false);
-  REQUIRE(eventually([&] { return !session->alive(); }, 2s));
+  REQUIRE(idle_until(*session, [&] { return !session->alive(); }, 2s));
   CHECK(session->command(nudge(1)).positions.size() == 2);
   std::string why = session->stats().last_reconnect_reason;
   CHECK_THAT(why, Catch::Contains("watchdog"));
@@ -249,9 +232,9 @@ TEST_CASE("a board watchdog and a board restart are told apart and both re-hands
   CHECK(session->stats().board_link_timeouts == 1);
 
   // An uptime that restarted from 0 is below the last one only once the board has been up a while.
-  REQUIRE(eventually([&] { return session->last_heartbeat()->uptime_ms >= 150; }, 2s));
+  REQUIRE(idle_until(*session, [&] { return session->last_heartbeat()->uptime_ms >= 150; }, 2s));
   rig.board.end_session(true);
-  REQUIRE(eventually([&] { return !session->alive(); }, 2s));
+  REQUIRE(idle_until(*session, [&] { return !session->alive(); }, 2s));
   CHECK(session->command(nudge(1)).positions.size() == 2);
   why = session->stats().last_reconnect_reason;
   CHECK_THAT(why, Catch::Contains("the board restarted (its uptime went from"));
@@ -270,7 +253,7 @@ TEST_CASE("duplicated heartbeats and samples neither end the session nor answer 
     const gaitlab::host::RobotSample s = session->command(nudge(1));
     CHECK(s.positions == std::vector<int16_t>{int16_t(i), int16_t(-i)});
   }
-  REQUIRE(eventually([&] { return session->stats().heartbeats_rx >= 6; }, 2s));
+  REQUIRE(idle_until(*session, [&] { return session->stats().heartbeats_rx >= 6; }, 2s));
   CHECK(session->alive());
   CHECK(session->stats().board_restarts == 0);
   CHECK(session->stats().reconnects == 0);
@@ -282,7 +265,7 @@ TEST_CASE("a CLEAR_ESTOP refused with no_session re-handshakes and is sent again
   rig.board.mute_heartbeats = true;  // only the NACK can tell
   rig.board.end_session(false);
   session->resume();
-  CHECK(rig.board.clear_estops >= 2);
+  CHECK(rig.board.clear_estops == 2);
   CHECK(session->stats().reconnects == 1);
   CHECK_THAT(session->stats().last_reconnect_reason,
              Catch::Contains("answered CLEAR_ESTOP seq") && Catch::Contains("no restart seen"));
@@ -298,7 +281,7 @@ TEST_CASE("a board with a shared secret takes a HELLO whose auth answers its cha
   CHECK(session->command(nudge(2)).positions.size() == 2);
   // A second handshake answers the new challenge.
   rig.board.end_session(false);
-  REQUIRE(eventually([&] { return !session->alive(); }, 2s));
+  REQUIRE(idle_until(*session, [&] { return !session->alive(); }, 2s));
   CHECK(session->command(nudge(2)).positions.size() == 2);
   CHECK(rig.board.refused_hellos == 0);
   CHECK(rig.board.hellos == 2);
@@ -316,7 +299,7 @@ TEST_CASE("a refusal of a HELLO that answered a spent challenge is not final", "
   o.secret = "correct horse";
   o.hello_attempts = 4;  // two of them answered too late or refused on a 600 ms round trip
   auto session = rig.open(o);
-  CHECK(rig.board.refused_hellos >= 1);
+  CHECK(rig.board.refused_hellos == 1);
   CHECK(session->command(nudge(4)).positions == std::vector<int16_t>{4, -4});
 }
 
@@ -350,33 +333,37 @@ TEST_CASE("host heartbeats go out at least every 40 ms, so the board's watchdog 
   CHECK(o.heartbeat_period <= 40ms);
   auto session = rig.open(o);
   const int before = rig.board.host_heartbeats;
-  std::this_thread::sleep_for(500ms);  // the idle caller under test, not a synchronisation
-  CHECK(rig.board.host_heartbeats - before >= 10);
-  CHECK(rig.board.longest_host_gap_ms < 200);
+  session->idle(500ms);
+  CHECK(rig.board.host_heartbeats - before == 20);
+  CHECK(rig.board.longest_host_gap_ms == 25);
 }
 
 TEST_CASE("a port away longer than one re-open deadline is re-opened on the next try", "[link][session]") {
-  auto first = std::make_unique<Rig>();
-  gaitlab::test::RawPty second_pty;
-  std::unique_ptr<FakeBoard> second_board;
+  Rig first;
+  Rig second({}, &first.clock);
   const SessionOptions o = quick_options();
-  Clock::time_point back_at = Clock::time_point::max();
+  auto back_at = gaitlab::host::Clock::time_point::max();
   int opens = 0;
   auto session = Session::open(
       [&]() -> std::unique_ptr<gaitlab::host::Transport> {
         ++opens;
-        if (opens == 1) return gaitlab::host::open_transport(first->pty.name);
-        if (Clock::now() < back_at) throw LinkError("cannot open serial port: no such port");
-        return gaitlab::host::open_transport(second_pty.name);
+        if (opens == 1) return first.wire.open();
+        if (first.clock.now() < back_at) throw LinkError("cannot open serial port: no such port");
+        return second.wire.open();
       },
       o);
   CHECK(session->command(nudge(1)).positions.size() == 2);
+  // Up a while, so that the new board's first heartbeat (uptime 0, seq 0) is not the old one's.
+  session->idle(200ms);
   // Unplugged for 1.5 re-open deadlines: the first re-open gives up, the second finds the port.
-  back_at = Clock::now() + o.first_heartbeat_wait * 3 / 2;
-  second_board = std::make_unique<FakeBoard>(second_pty.master, false, BoardScript{});
-  first.reset();
+  const auto unplugged_at = first.clock.now();
+  back_at = unplugged_at + o.first_heartbeat_wait * 3 / 2;
+  first.wire.unplug();
   CHECK(session->command(nudge(1)).positions.size() == 2);
   CHECK(session->stats().reconnects == 1);
   CHECK_THAT(session->stats().last_reconnect_reason, Catch::Contains("re-opening failed"));
-  CHECK(second_board->hellos == 1);
+  CHECK(second.board.hellos == 1);
+  // Tries every 100 ms: the first one at or after back_at found the port.
+  CHECK(first.ms_since(unplugged_at) == 1500);
+  CHECK(opens == 1 + 11 + 6);  // 0..1000 ms, then 1000..1500 ms
 }
