@@ -28,3 +28,10 @@ gaitlab_add_test(test_rtt_estimator LABEL unit
 gaitlab_add_test(test_pty_identity LABEL integration
   SOURCES test_pty_identity.cpp
   LIBS gaitlab_link util)
+
+# hostd's in-process emulator on the session's simulated clock (lockstep, no injected heartbeats).
+if(TARGET gaitlab_emu)
+  gaitlab_add_test(test_inprocess LABEL unit
+    SOURCES test_inprocess.cpp
+    LIBS gaitlab_app gaitlab_link)
+endif()
