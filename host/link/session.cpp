@@ -146,8 +146,9 @@ void Session::pump(Clock::time_point until) {
     // Wake for the next heartbeat on time: a late one eats into the board's watchdog margin.
     Clock::time_point slice_end = std::min(until, start + kReadSlice);
     if (beating) slice_end = std::min(slice_end, std::max(start, next_heartbeat_));
-    const size_t n = transport_->read_some(buf, sizeof buf,
-                                           std::chrono::ceil<milliseconds>(slice_end - start));
+    // Rounded up: a read that ends before the heartbeat is due only spins.
+    const milliseconds slice = std::max(milliseconds(0), std::chrono::ceil<milliseconds>(slice_end - start));
+    const size_t n = transport_->read_some(buf, sizeof buf, slice);
     for (size_t i = 0; i < n; ++i)
       if (rx_.push(buf[i])) handle_frame(rx_.frame());
     // A transport that does not move a lockstep clock (it has no simulation behind it) gets its

@@ -1,16 +1,18 @@
-# tests/link: transports and the session against a scripted fake board on a pty (and a loopback
-# TCP socket). Integration: real ptys, threads and wall-clock timeouts.
+# tests/link: transports and the session against a scripted fake board. The session tests run in
+# simulated time (sim_rig.hpp, sim_wire.hpp): exact times, no sleeps. test_link also keeps the
+# real ports (ptys, a loopback TCP socket) and the session's reader thread on the wall clock, with
+# generous limits and no measured windows: integration.
 gaitlab_add_test(test_link LABEL integration
   SOURCES test_link.cpp fake_board.cpp sim_wire.cpp baud_readback.cpp
   LIBS gaitlab_link gaitlab_common util)
 
-# Losses and latency on picked frames (faulty_transport.hpp): retransmission, re-handshakes, auth.
-gaitlab_add_test(test_session_recovery LABEL integration
+# Losses and latency on picked frames (sim_wire.hpp): retransmission, re-handshakes, auth.
+gaitlab_add_test(test_session_recovery LABEL unit
   SOURCES test_session_recovery.cpp fake_board.cpp sim_wire.cpp
   LIBS gaitlab_link gaitlab_common util)
 
-# The same session against the real node core (firmware/core) behind a pty.
-gaitlab_add_test(test_link_node LABEL integration
+# The same session against the real node core (firmware/core) on a simulated board and line.
+gaitlab_add_test(test_link_node LABEL unit
   SOURCES test_link_node.cpp sim_wire.cpp
   LIBS gaitlab_link gaitlab_node gaitlab_common util)
 
