@@ -21,6 +21,11 @@ gaitlab_add_test(test_fd_io LABEL integration
   SOURCES test_fd_io.cpp
   LIBS gaitlab_link gaitlab_common util)
 
+# The clocks, and a session on a simulated clock that nothing moves but its own waits.
+gaitlab_add_test(test_clock LABEL unit
+  SOURCES test_clock.cpp
+  LIBS gaitlab_link)
+
 # The round-trip estimator and the back-off schedule: pure arithmetic.
 gaitlab_add_test(test_rtt_estimator LABEL unit
   SOURCES test_rtt_estimator.cpp
