@@ -192,17 +192,6 @@ bool Session::wait_for(std::unique_lock<std::mutex>& lock, Clock::time_point dea
   return done();
 }
 
-void Session::idle(milliseconds d) {
-  std::lock_guard<std::mutex> call(call_mutex_);
-  const Clock::time_point until = clock_->now() + d;
-  if (!lockstep_) {
-    clock_->sleep_until(until);
-    return;
-  }
-  std::unique_lock<std::mutex> lock(mutex_);
-  (void)wait_for(lock, until, [] { return false; });
-}
-
 void Session::send_heartbeat() {
   proto::Heartbeat hb{};  // the board reads no field of ours; the challenge is the board's to send
   {

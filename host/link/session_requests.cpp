@@ -142,6 +142,17 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
   }
 }
 
+void Session::idle(milliseconds d) {
+  std::lock_guard<std::mutex> call(call_mutex_);
+  const Clock::time_point until = clock_->now() + d;
+  if (!lockstep_) {
+    clock_->sleep_until(until);
+    return;
+  }
+  std::unique_lock<std::mutex> lock(mutex_);
+  (void)wait_for(lock, until, [] { return false; });
+}
+
 RobotSample Session::command(const proto::JointCommand& cmd) {
   if (cmd.count > proto::kMaxJoints)
     throw LinkError(name_ + ": JOINT_COMMAND with " + std::to_string(cmd.count) +
