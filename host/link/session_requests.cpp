@@ -122,18 +122,21 @@ Session::Pending Session::exchange(const Encoder& encode, proto::MsgType type, R
       }
       pending_.active = false;
     }
-    for (;;) {
+    // Each try's reason is the first cause and how many tries failed, so the error that ends the
+    // last try says the cause once instead of once per try.
+    const std::string cause = why;
+    for (int failed = 0;;) {
       if (reconnects_left == 0) throw LinkError(named(why));
       --reconnects_left;
       try {
         reconnect(why);
         break;
-      } catch (const LinkError& e) {
+      } catch (const LinkError&) {
         // A refusal is final; a port that is still away (an unplug longer than one re-open
         // deadline) or a board still silent gets the next try.
         std::lock_guard<std::mutex> lock(mutex_);
-        if (refused_ || (port_gone_ && !factory_)) throw;
-        why = e.what();
+        if (refused_ || (port_gone_ && !factory_) || reconnects_left == 0) throw;
+        why = cause + " (re-opening failed " + std::to_string(++failed) + "x)";
       }
     }
     rehandshaken = true;
