@@ -12,7 +12,7 @@ endif()
 add_library(gaitlab_app STATIC backend.cpp commands.cpp connect.cpp emulator_process.cpp train_config.cpp compare.cpp
   brat_backends.cpp ${_gaitlab_app_emulator_sources})
 # gaitlab_secret_file: brat-node's reader of the shared secret file, so both sides read it alike.
-target_link_libraries(gaitlab_app PUBLIC gaitlab_link gaitlab_learn gaitlab_env gaitlab_run
+target_link_libraries(gaitlab_app PUBLIC gaitlab_config gaitlab_link gaitlab_learn gaitlab_env gaitlab_run
   gaitlab_secret_file ${_gaitlab_app_emulator_libs} nlohmann_json::nlohmann_json)
 target_include_directories(gaitlab_app PUBLIC ${PROJECT_SOURCE_DIR})
 
