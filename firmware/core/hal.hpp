@@ -23,8 +23,13 @@ class Hal {
  public:
   // Non-blocking: copy up to `cap` received bytes into `buf`, return how many.
   virtual size_t serial_read(uint8_t* buf, size_t cap) = 0;
-  // Queue `len` bytes for sending; returns how many were accepted (a full TX buffer may take fewer).
-  virtual size_t serial_write(const uint8_t* data, size_t len) = 0;
+  // Queues one whole frame for sending, or nothing when it does not fit now. Part of a frame would
+  // be worse than none: the host's receiver drops it, and its missing end spoils the next frame too.
+  // Not virtual, so no backend can answer "TX full" its own way.
+  bool send_frame(const uint8_t* frame, size_t len) {
+    if (serial_tx_free() < len) return false;
+    return serial_write(frame, len) == len;
+  }
   // Free-running microsecond clock; wraps at 2^32 (compare with wrap-safe differences only).
   virtual uint32_t micros() = 0;
 
@@ -61,6 +66,13 @@ class Hal {
   }
 
  protected:
+  // Room in the TX buffer now. Only send_frame fills it, so the room can only grow (a UART ISR
+  // draining it) between this answer and the write that follows.
+  virtual size_t serial_tx_free() = 0;
+  // Queues bytes that serial_tx_free said fit; returns how many it took (all of them, for a backend
+  // that keeps its word).
+  virtual size_t serial_write(const uint8_t* data, size_t len) = 0;
+
   // Not virtual and protected: nothing deletes a board through this interface, and a virtual
   // destructor would drag operator delete into the heap-free AVR build.
   ~Hal() = default;

@@ -510,7 +510,7 @@ void Node::send(const T& msg) {
   uint8_t buf[proto::kMaxWireFrame];
   const size_t n = tx_.write(msg, buf, sizeof buf);
   if (n == 0) return;
-  if (hal_.serial_write(buf, n) != n && tx_short_writes_ != 0xFFFF) ++tx_short_writes_;
+  if (!hal_.send_frame(buf, n) && tx_short_writes_ != 0xFFFF) ++tx_short_writes_;
 }
 
 void Node::send_ack(const Frame& frame, Status status) {

@@ -57,7 +57,7 @@ class Node {
   uint16_t dropped_frames() const { return dropped_frames_; }
   // What HEARTBEAT reports as bad_frames: the receiver's drops plus the node's own.
   uint16_t bad_frames() const;
-  // Frames serial_write did not take whole (a full TX buffer); the receiver resyncs after them.
+  // Frames send_frame refused (a full TX buffer): lost whole, so the host's receiver never sees part of one.
   uint16_t tx_short_writes() const { return tx_short_writes_; }
 
  private:

@@ -119,6 +119,8 @@ uint8_t AvrTwiPort::read_data() { return TWDR; }
 
 size_t MegaHal::serial_read(uint8_t* buf, size_t cap) { return g_serial.read(buf, cap); }
 
+size_t MegaHal::serial_tx_free() { return g_serial.tx_free(); }
+
 size_t MegaHal::serial_write(const uint8_t* data, size_t len) {
   const size_t n = g_serial.write(data, len);
   if (n > 0) {

@@ -36,7 +36,6 @@ class MegaHal final : public node::Hal {
   explicit MegaHal(Adxl345& accel) : accel_(accel), sensor_guard_(accel) {}
 
   size_t serial_read(uint8_t* buf, size_t cap) override;
-  size_t serial_write(const uint8_t* data, size_t len) override;
   uint32_t micros() override { return board_micros(); }
   void joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) override;
   bool joints_busy() override;
@@ -49,6 +48,10 @@ class MegaHal final : public node::Hal {
 
   const LinkLeds& leds() const { return leds_; }
   SensorGuard& sensor_guard() { return sensor_guard_; }
+
+ protected:
+  size_t serial_tx_free() override;
+  size_t serial_write(const uint8_t* data, size_t len) override;
 
  private:
   Adxl345& accel_;

@@ -41,6 +41,8 @@ class SerialBuffers {
     return n;
   }
   bool tx_pending() const { return !tx_.empty(); }
+  // One byte each: the UDRE ISR moving the tail cannot tear the read, only make the room larger.
+  size_t tx_free() const { return tx_.free_space(); }
 
   // 16-bit: the AVR glue reads it with interrupts blocked.
   uint16_t overruns() const { return overruns_; }

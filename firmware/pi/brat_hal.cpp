@@ -65,9 +65,11 @@ size_t BratHal::serial_read(uint8_t* buf, size_t cap) {
   return n;
 }
 
+size_t BratHal::serial_tx_free() {
+  return to_host_.size() >= kMaxPendingForHost ? 0 : kMaxPendingForHost - to_host_.size();
+}
+
 size_t BratHal::serial_write(const uint8_t* data, size_t len) {
-  // Like a full UART buffer: a frame that does not fit whole is not taken at all.
-  if (to_host_.size() + len > kMaxPendingForHost) return 0;
   to_host_.insert(to_host_.end(), data, data + len);
   return len;
 }

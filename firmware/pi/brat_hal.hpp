@@ -39,7 +39,6 @@ class BratHal final : public node::Hal {
 
   // --- node::Hal ---
   size_t serial_read(uint8_t* buf, size_t cap) override;
-  size_t serial_write(const uint8_t* data, size_t len) override;
   uint32_t micros() override { return static_cast<uint32_t>(clock_()); }
   void joints_move(const int16_t* targets, uint8_t count, uint16_t duration_ms) override;
   bool joints_busy() override;
@@ -66,6 +65,10 @@ class BratHal final : public node::Hal {
   bool controller_ok() const { return controller_ok_; }
   Ssc32Status last_controller_error() const { return last_error_; }
   const std::vector<int>& channels() const { return channels_; }
+
+ protected:
+  size_t serial_tx_free() override;
+  size_t serial_write(const uint8_t* data, size_t len) override;
 
  private:
   // A reply proves the controller is alive; a write alone does not.

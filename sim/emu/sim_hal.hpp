@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <limits>
 #include <vector>
 
 #include "firmware/core/hal.hpp"
@@ -22,7 +23,6 @@ class SimHalBase : public node::Hal {
 
   // --- node::Hal, the shared part ---
   size_t serial_read(uint8_t* buf, size_t cap) override;
-  size_t serial_write(const uint8_t* data, size_t len) override;
   uint32_t micros() override { return static_cast<uint32_t>(now_us_); }
   void on_event(node::Event event, uint16_t detail) override;
 
@@ -42,6 +42,11 @@ class SimHalBase : public node::Hal {
   virtual node::BoardInfo board_info() const = 0;
 
  protected:
+  // The emulator hands every byte to its host as soon as the node has run, so nothing backs up
+  // here and no frame is refused.
+  size_t serial_tx_free() override { return std::numeric_limits<size_t>::max(); }
+  size_t serial_write(const uint8_t* data, size_t len) override;
+
   uint64_t now_us_ = 0;
 
  private:

@@ -7,6 +7,7 @@
 #include <random>
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <limits>
 #include <deque>
 
 #include "firmware/core/node.hpp"
@@ -36,6 +37,7 @@ class SimBoardHal final : public node::Hal {
     }
     return n;
   }
+  size_t serial_tx_free() override { return std::numeric_limits<size_t>::max(); }  // the wire takes all
   size_t serial_write(const uint8_t* data, size_t len) override {
     wire_.to_host(data, len);
     return len;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -42,7 +43,10 @@ class FakeHal final : public Hal {
     }
     return n;
   }
+  // A TX buffer of tx_room bytes that the line drains before the next frame (unlimited by default).
+  size_t serial_tx_free() override { return tx_room; }
   size_t serial_write(const uint8_t* data, size_t len) override {
+    ++serial_writes;
     from_node.insert(from_node.end(), data, data + len);
     return len;
   }
@@ -108,6 +112,8 @@ class FakeHal final : public Hal {
 
   std::deque<uint8_t> to_node;
   std::vector<uint8_t> from_node;
+  size_t tx_room = std::numeric_limits<size_t>::max();
+  int serial_writes = 0;
   size_t largest_read_cap = 0;
   uint16_t overruns = 0;
   uint32_t challenge = 0;
