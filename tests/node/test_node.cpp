@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -35,27 +34,6 @@ TEST_CASE("node heartbeats before any HELLO", "[node]") {
   CHECK(beats[2].state == NodeState::NoSession);
   CHECK(b.node.state() == NodeState::NoSession);
   CHECK(b.hal.move_calls == 0);
-}
-
-TEST_CASE("a frame that does not fit the TX buffer is not sent at all, and is counted", "[node]") {
-  Bench b;
-  b.node.poll();
-  b.host.discard();
-  // Room for a HEARTBEAT but not for CAPABILITIES: the answer to HELLO is lost whole.
-  b.hal.tx_room = 30;
-  const int writes_before = b.hal.serial_writes;
-  b.host.send(good_hello());
-  b.node.poll();
-  CHECK(b.host.take<proto::Capabilities>().empty());
-  CHECK(b.hal.serial_writes == writes_before);  // not one byte of it was queued
-  CHECK(b.node.tx_short_writes() == 1);
-  CHECK(b.host.node_output_errors() == 0);      // the host's receiver saw no broken frame
-  // With room again the next HELLO is answered in full.
-  b.hal.tx_room = std::numeric_limits<size_t>::max();
-  b.host.send(good_hello(7));
-  b.node.poll();
-  CHECK(b.host.take_one<proto::Capabilities>().nonce_echo == 7);
-  CHECK(b.node.tx_short_writes() == 1);
 }
 
 TEST_CASE("handshake returns CAPABILITIES echoing the nonce", "[node]") {

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "tests/node/bench.hpp"
@@ -324,6 +325,27 @@ TEST_CASE("a retransmitted command that an e-stop or a fault cut short is answer
   b.run_ms(600, true);
   CHECK(b.hal.move_calls == 1);
   CHECK(b.hal.position[0] == stopped_at);
+}
+
+TEST_CASE("a frame that does not fit the TX buffer is not sent at all, and is counted", "[node]") {
+  Bench b;
+  b.node.poll();
+  b.host.discard();
+  // Room for a HEARTBEAT but not for CAPABILITIES: the answer to HELLO is lost whole.
+  b.hal.tx_room = 30;
+  const int writes_before = b.hal.serial_writes;
+  b.host.send(good_hello());
+  b.node.poll();
+  CHECK(b.host.take<proto::Capabilities>().empty());
+  CHECK(b.hal.serial_writes == writes_before);  // not one byte of it was queued
+  CHECK(b.node.tx_short_writes() == 1);
+  CHECK(b.host.node_output_errors() == 0);      // the host's receiver saw no broken frame
+  // With room again the next HELLO is answered in full.
+  b.hal.tx_room = std::numeric_limits<size_t>::max();
+  b.host.send(good_hello(7));
+  b.node.poll();
+  CHECK(b.host.take_one<proto::Capabilities>().nonce_echo == 7);
+  CHECK(b.node.tx_short_writes() == 1);
 }
 
 }  // namespace
