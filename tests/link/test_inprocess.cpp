@@ -18,9 +18,10 @@ using gaitlab::host::Session;
 namespace proto = gaitlab::proto;
 
 struct InProcess {
+  // Before the session: its destructor's ESTOP still reaches the event sink, which writes here.
+  std::vector<std::string> events;
   EmulatorAccess* access = nullptr;
   std::unique_ptr<Session> session;
-  std::vector<std::string> events;
   InProcess(const std::string& robot, uint64_t seed) {
     session = Session::open(gaitlab::host::make_inprocess_transport(robot, seed, &access));
     access->with([&](gaitlab::sim::Emulator& e) {
