@@ -54,6 +54,7 @@ if(GAITLAB_FUZZ)
   # EXCLUDE_FROM_ALL: only the libraries a target links are built (not brat-node, not the learners'
   # benchmarks); host/env without GAITLAB_HOSTD_EMULATOR has no ODE walker.
   add_subdirectory(firmware/pi EXCLUDE_FROM_ALL)
+  add_subdirectory(host/config)
   add_subdirectory(host/learn EXCLUDE_FROM_ALL)
   add_subdirectory(host/env EXCLUDE_FROM_ALL)
   add_subdirectory(tests/fuzz)
