@@ -23,6 +23,10 @@ Backend resolve_backend(const BackendRequest& r) {
   if (r.port && r.in_process) {
     throw ConfigError("--in-process runs the emulator inside hostd; it cannot go with --port " + excerpt(*r.port));
   }
+  if (r.pushes && (r.port || r.robot != "mega")) {
+    throw ConfigError(std::string("--pushes makes the emulated Mega's world push it; it cannot go with ") +
+                      (r.port ? "--port " + excerpt(*r.port) + " (a real robot's pushes are real)" : "--robot " + r.robot));
+  }
   if (is_simulated_task(r.task)) {
     if (r.port) {
       throw ConfigError("--task " + r.task + " is simulated only (in-process); it cannot go with --port " +

@@ -24,6 +24,7 @@ struct BackendRequest {
   std::optional<std::string> port;  // --port
   bool in_process = false;          // --in-process
   bool emulate = false;             // --emulate
+  bool pushes = false;              // --pushes
 };
 
 // The backend the request gets. Throws ConfigError (exit 2) naming the flags that do not go together

@@ -10,6 +10,7 @@
 #include "host/app/tasks.hpp"
 #include "host/app/train_config.hpp"
 #include "host/env/mega_balance.hpp"
+#include "host/learn/baselines.hpp"
 #include "host/learn/bench.hpp"
 #include "host/config/config_error.hpp"
 #include "host/config/json_file.hpp"
@@ -114,7 +115,8 @@ nlohmann::json init_checkpoint(const std::filesystem::path& from, const TrainCon
 }
 
 Backend resolve_train_backend(const TrainConfig& config, const TrainArgs& args) {
-  return resolve_backend({"train", config.task, config.robot, args.connect.port, args.connect.in_process, args.emulate});
+  return resolve_backend({"train", config.task, config.robot, args.connect.port, args.connect.in_process, args.emulate,
+                          args.connect.pushes});
 }
 
 int64_t checkpoint_generation(const nlohmann::json& state) {
@@ -197,6 +199,7 @@ int run_train(const TrainArgs& args) {
   std::optional<RunDir> run;
   std::optional<nlohmann::json> checkpoint;
   Backend backend = Backend::Simulated;
+  bool pushes = args.connect.pushes;
   if (args.resume) {
     try {
       run.emplace(RunDir::open(*args.resume));
@@ -207,6 +210,11 @@ int run_train(const TrainArgs& args) {
     config = train_config_from_json(saved);
     seed = saved.contains("run") ? saved["run"].value("seed", seed) : seed;
     check_resume_flags(args, config, seed);
+    // The world is the run's: a resumed run keeps (or keeps not having) its pushes.
+    pushes = saved.contains("run") && saved["run"].value("pushes", false);
+    if (args.connect.pushes && !pushes) {
+      throw ConfigError("--resume " + excerpt(args.resume->string()) + ": --pushes, but the run trained without them");
+    }
     checkpoint = run->read_checkpoint();
     if (!checkpoint) {
       throw ConfigError("--resume " + excerpt(args.resume->string()) + ": the run has no checkpoint to resume from (" +
@@ -233,6 +241,7 @@ int run_train(const TrainArgs& args) {
   ConnectOptions connect = args.connect;
   connect.robot = config.robot;
   connect.seed = seed;
+  connect.pushes = pushes;
   connect.emulator_events = run->path() / "emulator.jsonl";
 
   Budget budget = args.budget.steps || args.budget.episodes || args.budget.generations || args.budget.minutes
@@ -248,6 +257,7 @@ int run_train(const TrainArgs& args) {
       saved["run"] = {{"seed", seed},
                       {"port", connect.port ? *connect.port : ""},
                       {"backend", backend_name(backend)},
+                      {"pushes", connect.pushes},
                       {"threads", args.threads},
                       {"budget",
                        {{"steps", budget.steps},
@@ -288,20 +298,28 @@ int run_train(const TrainArgs& args) {
 
 int run_eval(const EvalArgs& args) {
   check_link_flags(args.connect);
-  const nlohmann::json policy = read_json_file(args.policy, "policy");
-  const std::string learner = policy.is_object() ? policy.value("learner", "") : "";
-  if (std::find(kLearners.begin(), kLearners.end(), learner) == kLearners.end()) {
-    throw ConfigError("policy " + args.policy.string() + ": \"learner\" " + nlohmann::json(learner).dump() +
-                      " is not a known learner (known: " + joined(kLearners) + ")");
+  if (args.policy.empty() && !args.baseline) throw ConfigError("eval: give --policy FILE or --baseline NAME");
+  nlohmann::json policy;
+  std::string learner = "baseline";
+  if (!args.baseline) {
+    policy = read_json_file(args.policy, "policy");
+    learner = policy.is_object() ? policy.value("learner", "") : "";
+    if (std::find(kLearners.begin(), kLearners.end(), learner) == kLearners.end()) {
+      throw ConfigError("policy " + args.policy.string() + ": \"learner\" " + nlohmann::json(learner).dump() +
+                        " is not a known learner (known: " + joined(kLearners) + ")");
+    }
   }
   // The task is the run's own unless --task says otherwise.
   const fs::path sibling = args.policy.parent_path() / "config.json";
   std::optional<TrainConfig> run_config;
-  if (fs::exists(sibling)) run_config = train_config_from_json(read_json_file(sibling, "config"));
+  if (!args.baseline && fs::exists(sibling)) run_config = train_config_from_json(read_json_file(sibling, "config"));
   const std::string task = args.task ? *args.task : run_config ? run_config->task : "mega-balance";
+  if (args.baseline && task != "mega-balance") {
+    throw ConfigError("--baseline " + *args.baseline + ": the baselines drive the Mega (--task mega-balance), not " + task);
+  }
   const std::string robot = task == "brat-walk" ? "brat" : "mega";
   const Backend backend =
-      resolve_backend({"eval", task, robot, args.connect.port, args.connect.in_process, args.emulate});
+      resolve_backend({"eval", task, robot, args.connect.port, args.connect.in_process, args.emulate, args.connect.pushes});
 
   if (backend == Backend::Simulated) {
     const EnvFactory factory = simulated_task_factory(task, learner);
@@ -318,7 +336,8 @@ int run_eval(const EvalArgs& args) {
   TrainConfig task_config;
   task_config.task = task;
   if (args.config_file) {
-    task_config = load_train_config(args.config_file, std::nullopt, learner, task);
+    // A baseline reads only the task's settings; dqn is the learner the Mega's task is trained with.
+    task_config = load_train_config(args.config_file, std::nullopt, args.baseline ? "dqn" : learner, task);
   } else if (run_config) {
     task_config = *run_config;
   }
@@ -338,7 +357,8 @@ int run_eval(const EvalArgs& args) {
     task_env = std::make_unique<MegaBalanceTask>(*conn.robot, task_config.mega_balance);
   }
   Env& env = *task_env;
-  Actor act = actor_from_policy(policy, env.spec())();
+  Actor act = args.baseline ? mega_baseline(*args.baseline, env.spec(), args.seed)()
+                            : actor_from_policy(policy, env.spec())();
 
   double total_return = 0.0;
   double total_reward = 0.0;
@@ -370,6 +390,7 @@ int run_eval(const EvalArgs& args) {
                                  {"task", task},
                                  {"learner", learner},
                                  {"robot", conn.robot->describe()}};
+  if (args.baseline) result["baseline"] = *args.baseline;
   if (brat) result["distance_m"] = distances;
   std::printf("%s\n", result.dump().c_str());
   return kExitOk;

@@ -38,7 +38,8 @@ struct TrainArgs {
 };
 
 struct EvalArgs {
-  std::filesystem::path policy;
+  std::filesystem::path policy;     // a learner's policy.json, or
+  std::optional<std::string> baseline;  // a blind or scripted policy (host/learn/baselines.hpp)
   std::optional<std::string> task;  // default: the run's config.json, else mega-balance
   int threads = 1;                  // simulated tasks: episodes run in parallel
   std::optional<std::filesystem::path> truth_file;  // brat-walk over a port to the device rig: its --truth

@@ -121,6 +121,7 @@ Connection connect_for_run(Backend backend, const ConnectOptions& options) {
     EmulatorProcessOptions emu;
     emu.robot = options.robot;
     emu.seed = options.seed;
+    emu.pushes = options.pushes;
     emu.events_log = options.emulator_events;
     c.emulator = std::make_unique<EmulatorProcess>(emu);
     what = "gaitlab-emu on " + c.emulator->port().string();
@@ -132,7 +133,7 @@ Connection connect_for_run(Backend backend, const ConnectOptions& options) {
   c.robot = open_unless_stopped(
       [in_process = backend == Backend::EmulatorInProcess, options, session, port, access]() -> std::unique_ptr<Robot> {
         std::unique_ptr<Session> s =
-            in_process ? Session::open(make_inprocess_transport(options.robot, options.seed, access.get()), session)
+            in_process ? Session::open(make_inprocess_transport(options.robot, options.seed, access.get(), options.pushes), session)
                        : Session::open_port(port, options.baud, session);
         s->resume();
         return s;

@@ -19,6 +19,7 @@ struct ConnectOptions {
   uint32_t baud = kDefaultBaud;
   std::string robot = "mega";
   uint64_t seed = 1;                // the emulator's seed
+  bool pushes = false;              // --pushes: the emulated Mega's world pushes it
   std::filesystem::path emulator_events;  // where a spawned gaitlab-emu writes its events
   SessionOptions session;
   // brat-node over tcp:// (docs/brat.md, "Who drives the robot"): its shared secret, and whether

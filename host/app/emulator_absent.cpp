@@ -40,10 +40,11 @@ nlohmann::json bench_simulated_steps(double seconds) {
 }
 
 std::unique_ptr<Transport> make_inprocess_transport(const std::string& robot, uint64_t seed,
-                                                    EmulatorAccess** access) {
+                                                    EmulatorAccess** access, bool pushes) {
   (void)robot;
   (void)seed;
   (void)access;
+  (void)pushes;
   require_emulator(kInProcess, kGivePortOrWorkstation);
   return nullptr;
 }

@@ -95,6 +95,7 @@ EmulatorProcess::EmulatorProcess(const EmulatorProcessOptions& options) {
   std::vector<std::string> args = {emu.string(), "--robot", options.robot, "--pty", port_.string(),
                                     "--seed", std::to_string(options.seed)};
   if (options.realtime) args.push_back("--realtime");
+  if (options.pushes) args.push_back("--pushes");
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

@@ -11,6 +11,7 @@ struct EmulatorProcessOptions {
   std::string robot = "mega";
   uint64_t seed = 1;
   bool realtime = false;
+  bool pushes = false;  // --pushes: the Mega's world pushes it
   std::filesystem::path events_log;  // gaitlab-emu's JSON events go here; empty = a temp file
 };
 

@@ -16,7 +16,8 @@ namespace {
 // and no time passes while hostd computes between two calls into the session.
 class InProcessTransport final : public Transport, public EmulatorAccess {
  public:
-  InProcessTransport(const std::string& robot, uint64_t seed) : robot_(robot), emulator_(make_options(robot, seed)) {
+  InProcessTransport(const std::string& robot, uint64_t seed, bool pushes)
+      : robot_(robot), emulator_(make_options(robot, seed, pushes)) {
     sync_clock();
   }
 
@@ -46,8 +47,9 @@ class InProcessTransport final : public Transport, public EmulatorAccess {
   }
 
  private:
-  static sim::EmuOptions make_options(const std::string& robot, uint64_t seed) {
+  static sim::EmuOptions make_options(const std::string& robot, uint64_t seed, bool pushes) {
     sim::EmuOptions o;
+    o.pushes = pushes;
     o.robot = robot;
     o.seed = seed;
     return o;
@@ -63,8 +65,8 @@ class InProcessTransport final : public Transport, public EmulatorAccess {
 }  // namespace
 
 std::unique_ptr<Transport> make_inprocess_transport(const std::string& robot, uint64_t seed,
-                                                    EmulatorAccess** access) {
-  auto t = std::make_unique<InProcessTransport>(robot, seed);
+                                                    EmulatorAccess** access, bool pushes) {
+  auto t = std::make_unique<InProcessTransport>(robot, seed, pushes);
   if (access) *access = t.get();
   return t;
 }

@@ -25,8 +25,8 @@ class EmulatorAccess {
 };
 
 // Throws std::invalid_argument naming an unknown robot. *access, when given, points into the
-// transport (valid while it lives).
+// transport (valid while it lives). pushes: the Mega's world pushes it (sim::EmuOptions::pushes).
 std::unique_ptr<Transport> make_inprocess_transport(const std::string& robot, uint64_t seed,
-                                                    EmulatorAccess** access = nullptr);
+                                                    EmulatorAccess** access = nullptr, bool pushes = false);
 
 }  // namespace gaitlab::host

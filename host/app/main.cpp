@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
   train_cmd->add_flag("--emulate", train.emulate, "Train on the emulator (the default without --port)");
   train_cmd->add_flag("--in-process", train.connect.in_process,
                       "With --emulate: run the emulator inside hostd instead of over a pty");
+  train_cmd->add_flag("--pushes", train.connect.pushes, "Emulated Mega: the world pushes the robot now and then");
   train_cmd->add_option("--baud", train.connect.baud, "Serial baud rate")->check(whole_number(1))->capture_default_str();
   add_link_flags(*train_cmd, train.connect.secret_file, train.connect.take_over);
   train_cmd->add_option("--steps", train.budget.steps,
@@ -119,11 +120,14 @@ int main(int argc, char** argv) {
                       "brat-walk on a real robot: ask for the distance walked after each episode");
 
   EvalArgs eval;
-  CLI::App* eval_cmd = app.add_subcommand("eval", "Replay a policy.json on a robot, greedily");
-  eval_cmd->add_option("--policy", eval.policy, "policy.json written by hostd train")->required();
+  CLI::App* eval_cmd = app.add_subcommand("eval", "Replay a policy.json (or a baseline) on a robot, greedily");
+  CLI::Option* policy_opt = eval_cmd->add_option("--policy", eval.policy, "policy.json written by hostd train");
+  eval_cmd->add_option("--baseline", eval.baseline, "Instead of a policy: random, alternate-0..5, gait, lean (mega)")
+      ->excludes(policy_opt);
   eval_cmd->add_option("--port", eval.connect.port, "Serial device or tcp://host:port; omit to emulate");
   eval_cmd->add_flag("--emulate", eval.emulate, "Evaluate on the emulator (the default without --port)");
   eval_cmd->add_flag("--in-process", eval.connect.in_process, "Emulator inside hostd instead of over a pty");
+  eval_cmd->add_flag("--pushes", eval.connect.pushes, "Emulated Mega: the world pushes the robot now and then");
   eval_cmd->add_option("--baud", eval.connect.baud, "Serial baud rate")->check(whole_number(1))->capture_default_str();
   add_link_flags(*eval_cmd, eval.connect.secret_file, eval.connect.take_over);
   eval_cmd->add_option("--episodes", eval.episodes, "Episodes to run")->capture_default_str();

@@ -103,6 +103,12 @@ TrainConfig train_config_from_json(const nlohmann::json& j) {
   copy.erase("run");
   const std::string learner = copy.value("learner", "dqn");
   const std::string task = copy.value("task_name", "mega-balance");
+  // A run saved before a task key existed ran without it: its resume and eval keep that task.
+  if (task == "mega-balance" && copy.contains("task") && copy["task"].is_object()) {
+    nlohmann::json& t = copy["task"];
+    if (!t.contains("action_ms")) t["action_ms"] = 0;  // answered as soon as the move ended
+    if (!t.contains("reward_undo")) t["reward_undo"] = t.value("reward_in_range", MegaBalanceConfig{}.reward_in_range);
+  }
   return from_json(copy, std::nullopt, learner, task);
 }
 

@@ -18,11 +18,13 @@ const ConfigFields<MegaBalanceConfig>& task_fields() {
   static const ConfigFields<C> fields =
       ConfigFields<C>("task")
           .integer("step_size", &C::step_size, 1, 2048)
+          .integer("action_ms", &C::action_ms, 0, 10000)
           .number("tilt_threshold_deg", &C::tilt_threshold_deg, [](double x) { return x > 0 && x < 90; },
                   "is not in (0, 90)")
           .number("reward_fall", &C::reward_fall, any, "")
           .number("reward_in_range", &C::reward_in_range, any, "")
           .number("reward_still", &C::reward_still, any, "")
+          .number("reward_undo", &C::reward_undo, any, "")
           .number("still_accel_g", &C::still_accel_g, non_negative, "is negative")
           .integer("up_axis", &C::up_axis, 0, 2)
           .integer("episode_steps", &C::episode_steps, 1)
@@ -67,6 +69,7 @@ std::vector<float> MegaBalanceTask::reset() {
   cmd.count = kMegaJoints;
   cmd.mode = config_.reset_pose ? proto::CommandMode::AbsoluteSteps : proto::CommandMode::RelativeSteps;
   last_ = command_that_runs(robot_, cmd);
+  last_action_ = -1;
   steps_ = 0;
   return observe(last_);
 }
@@ -78,6 +81,7 @@ StepResult MegaBalanceTask::step(int action) {
   const auto [joint, delta] = action_to_joint(action, config_.step_size);
   proto::JointCommand cmd{};
   cmd.mode = proto::CommandMode::RelativeSteps;
+  cmd.duration_ms = static_cast<uint16_t>(config_.action_ms);
   cmd.count = kMegaJoints;
   cmd.targets[joint] = static_cast<int16_t>(delta);
   const RobotSample now = command_that_runs(robot_, cmd);
@@ -85,13 +89,18 @@ StepResult MegaBalanceTask::step(int action) {
   double accel_change = 0.0;
   for (size_t i = 0; i < 3; ++i) accel_change = std::max(accel_change, std::abs(now.accel_g[i] - last_.accel_g[i]));
   const bool still = !now.moved() || accel_change < config_.still_accel_g;
+  const bool undo = last_action_ >= 0 && action % kMegaJoints == last_action_ % kMegaJoints && action != last_action_;
+  last_action_ = action;
 
   StepResult r;
-  r.fell = tilt_deg(now, config_.up_axis) > config_.tilt_threshold_deg;
+  const double tilt = tilt_deg(now, config_.up_axis);
+  r.fell = tilt > config_.tilt_threshold_deg;
   if (r.fell) {
     r.reward = config_.reward_fall;
   } else if (still) {
     r.reward = config_.reward_still;
+  } else if (undo) {
+    r.reward = config_.reward_undo;
   } else {
     r.reward = config_.reward_in_range;
   }

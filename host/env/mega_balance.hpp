@@ -3,7 +3,17 @@
 // reading and its negation (x, y, z, -x, -y, -z) in g; the 12 actions turn one of the six steppers 10
 // steps one way or the other; the reward punishes a tilt beyond a threshold (the suspended robot cannot
 // really fall, so a large tilt stands for a fall), pays a little for staying in range, and charges a
-// little for standing still, so that leaning on the suspension does not pay.
+// little for standing still, so that leaning on the suspension does not pay, and for undoing the last
+// move (the same joint straight back), which is standing still in two steps.
+//
+// Every action takes at least action_ms of the world's time, as the real robot's loop does: a move
+// a joint limit refuses used to answer at once, and with pushes a DQN learned to stop the emulated
+// world's clock by commanding such moves over and over.
+//
+// Whether a policy needs the accelerometer here is measured, not assumed: `hostd eval --baseline`
+// runs blind and scripted policies (host/learn/baselines.hpp) on the same worlds as a learned one,
+// with or without the emulator's pushes (hostd --pushes), and README "Figures" tabulates them.
+
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -14,10 +24,15 @@ namespace gaitlab::host {
 
 struct MegaBalanceConfig {
   int step_size = 10;                 // steps per action (seed 002: 10)
+  // Every action's command takes this long (JOINT_COMMAND duration_ms; the board answers when both
+  // the move and the time are done): a 10-step move at the firmware's rate takes 62 ms, and a move a
+  // joint limit refuses takes as long, so standing still does not stop the world's clock.
+  int action_ms = 70;
   double tilt_threshold_deg = 12.0;   // tilt beyond this counts as a fall
   double reward_fall = -1.0;          // "maximum negative reward"
   double reward_in_range = 0.1;       // "small positive reward" for keeping the tilt in range
   double reward_still = -0.05;        // "small negative reward" when the robot did not move
+  double reward_undo = -0.05;         // in range, but the move undid the last one
   double still_accel_g = 0.002;       // an accel change below this (and no joint moved) is standing still
   int up_axis = 0;                    // accelerometer axis that points up when level (seed Table I: x)
   int episode_steps = 200;            // steps per episode (the seed's "epoch")
@@ -50,6 +65,7 @@ class MegaBalanceTask : public Env {
   MegaBalanceConfig config_;
   EnvSpec spec_;
   RobotSample last_;
+  int last_action_ = -1;
   int steps_ = 0;
 };
 

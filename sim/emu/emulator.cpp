@@ -36,7 +36,9 @@ struct SimRobot {
 SimRobot make_robot(const EmuOptions& o) {
   SimRobot r;
   if (o.robot == "mega") {
-    r.mega = std::make_unique<MegaModel>(MegaParams{}, o.seed);
+    MegaParams params;
+    params.pushes.enabled = o.pushes;
+    r.mega = std::make_unique<MegaModel>(params, o.seed);
     r.hal = std::make_unique<MegaSimHal>(*r.mega);
   } else {
     r.brat = std::make_unique<BratModel>(BratConfig{}, o.seed);

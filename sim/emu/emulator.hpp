@@ -52,6 +52,9 @@ struct EmuOptions {
   uint64_t seed = 1;
   bool realtime = false;
   uint16_t heartbeat_timeout_ms = 250;
+  // The Mega's world pushes its body now and then (sim/mega/push_schedule.hpp). Off: the
+  // undisturbed rig of seed 002.
+  bool pushes = false;
 };
 
 // The BRAT's logical joint limits when no brat.json says otherwise (docs/brat.md).

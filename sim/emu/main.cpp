@@ -1,5 +1,5 @@
 // gaitlab-emu: the emulated board on a pty, so hostd talks to it exactly as to /dev/ttyACM0.
-//   gaitlab-emu --robot mega|brat --pty PATH [--seed S] [--realtime] [--heartbeat-timeout-ms N]
+//   gaitlab-emu --robot mega|brat --pty PATH [--seed S] [--realtime] [--heartbeat-timeout-ms N] [--pushes]
 //               [--truth FILE]
 //   gaitlab-emu --robot brat --ssc32-pty PATH --i2c-socket PATH [--wiring brat.json] [--truth FILE]
 //               [--ssc32-reply-fault none|garbled|short|extra]
@@ -270,6 +270,7 @@ int main(int argc, char** argv) {
   app.add_option("--truth", truth_path, "brat: append ground truth (JSON lines) to this file");
   app.add_option("--seed", options.seed, "seed of the sensor noise");
   app.add_flag("--realtime", options.realtime, "physics follows the wall clock (default: lockstep)");
+  app.add_flag("--pushes", options.pushes, "mega: the world pushes the robot's body now and then (sim/mega/push_schedule.hpp)");
   app.add_option("--heartbeat-timeout-ms", options.heartbeat_timeout_ms,
                  "the node's default watchdog timeout (the board's bound applies: 50..300 ms)")
       ->check(CLI::Range(gaitlab::node::kMinHeartbeatTimeoutMs, gaitlab::node::kMaxHeartbeatTimeoutMs));

@@ -58,7 +58,7 @@ const char* MegaModel::joint_name(int i) {
 }
 
 MegaModel::MegaModel(const MegaParams& params, uint64_t seed)
-    : params_(params), accel_(params.accel, seed) {
+    : params_(params), accel_(params.accel, seed), pushes_(params.pushes, seed) {
   ensure_ode_for_this_thread();
   ode_ = std::make_unique<Ode>();
   const MegaParams& p = params_;
@@ -156,6 +156,7 @@ void MegaModel::settle() {
   for (int i = 0; i < settle_steps; ++i) step();
   release();
   steps_ = 0;
+  settled_ = true;
 }
 
 MegaModel::~MegaModel() = default;
@@ -252,6 +253,8 @@ void MegaModel::update_accel() {
 void MegaModel::step() {
   ensure_ode_for_this_thread();  // the thread that steps may not be the one that constructed
   drive_joints();
+  push_n_ = settled_ ? pushes_.force_n(time_s()) : 0.0;  // the settling clock restarts at zero
+  if (push_n_ != 0.0) dBodyAddForce(ode_->body, push_n_, 0, 0);
   dSpaceCollide(ode_->space, this, &Ode::near_callback);
   // QuickStep shuffles its constraint order with ODE's global RNG; reseeding makes each step a pure
   // function of the model's state, so equal seeds give equal runs even with other models alive.

@@ -14,6 +14,7 @@
 #include <memory>
 
 #include "sim/mega/adxl345_model.hpp"
+#include "sim/mega/push_schedule.hpp"
 #include "sim/mega/stepper_28byj48.hpp"
 
 namespace gaitlab::sim {
@@ -63,6 +64,9 @@ struct MegaParams {
   double servo_gain_per_s = 300.0;  // hinge follows the rotor: rad/s of correction per rad of error
 
   Adxl345Params accel{};
+  // Pushes on the body's centre along world x (push_schedule.hpp): off unless a world turns them on
+  // (gaitlab-emu --pushes, hostd --pushes: sim/emu/emulator.hpp).
+  MegaPushParams pushes{};
 };
 
 struct JointLimit {
@@ -112,6 +116,7 @@ class MegaModel {
   double tilt_rad() const;             // ground truth: body up-axis vs world vertical
   double roll_rad() const;             // about x, positive = left side up
   double pitch_rad() const;            // about y
+  double push_n() const { return push_n_; }  // the push on the body now, along world +x (N)
 
   const MegaParams& params() const { return params_; }
 
@@ -126,6 +131,9 @@ class MegaModel {
   std::unique_ptr<Ode> ode_;
   Stepper28byj48 steppers_[kJoints];
   Adxl345Model accel_;
+  PushSchedule pushes_;
+  double push_n_ = 0.0;
+  bool settled_ = false;
   uint64_t steps_ = 0;
   double prev_point_vel_[3] = {0.0, 0.0, 0.0};
 };

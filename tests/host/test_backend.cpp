@@ -54,3 +54,17 @@ TEST_CASE("flags that pick two robots are refused, naming both") {
   CHECK_THROWS_AS(resolve_backend(walker), ConfigError);
   CHECK_THROWS_WITH(resolve_backend(walker), Catch::Contains("--task walker is simulated only"));
 }
+
+TEST_CASE("pushes belong to the emulated Mega's world: with a port or the BRAT they are refused") {
+  BackendRequest r = request("mega-balance", "mega");
+  r.pushes = true;
+  CHECK(resolve_backend(r) == Backend::EmulatorPty);
+  r.in_process = true;
+  CHECK(resolve_backend(r) == Backend::EmulatorInProcess);
+  r.in_process = false;
+  r.port = "/dev/ttyUSB0";
+  CHECK_THROWS_WITH(resolve_backend(r), Catch::Contains("--pushes") && Catch::Contains("--port /dev/ttyUSB0"));
+  BackendRequest brat = request("brat-walk", "brat");
+  brat.pushes = true;
+  CHECK_THROWS_WITH(resolve_backend(brat), Catch::Contains("--pushes") && Catch::Contains("--robot brat"));
+}

@@ -1,6 +1,8 @@
 // The config tables that both read and write every learner's and task's section. config_golden.json
 // holds each preset's section exactly as the hand-written to_json functions wrote it before the
 // tables took over: the config.json and checkpoints of older runs, which must still load unchanged.
+// Keys added since are in it too (mega-balance's action_ms, reward_undo); a run saved without them
+// loads as it ran (train_config_from_json, tests/host/test_train_config.cpp).
 #include <catch2/catch.hpp>
 
 #include <fstream>

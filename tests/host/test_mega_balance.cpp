@@ -114,6 +114,37 @@ TEST_CASE("a tilt beyond the threshold earns the maximum negative reward and cou
   CHECK(still.reward == cfg.reward_still);
 }
 
+TEST_CASE("undoing the last move earns reward_undo, another joint or the same way does not") {
+  ScriptedMega robot;
+  MegaBalanceConfig cfg;
+  cfg.reward_undo = -0.07;
+  robot.script = {tilted(0), tilted(1), tilted(2), tilted(3), tilted(4), tilted(5)};
+  MegaBalanceTask task(robot, cfg);
+  task.reset();
+  CHECK(task.step(0).reward == cfg.reward_in_range);  // L hip +10: the first move undoes nothing
+  CHECK(task.step(6).reward == cfg.reward_undo);      // L hip -10: straight back
+  CHECK(task.step(6).reward == cfg.reward_in_range);  // L hip -10 again: onward
+  CHECK(task.step(3).reward == cfg.reward_in_range);  // R hip +10: another joint
+  CHECK(task.step(9).reward == cfg.reward_undo);      // R hip -10
+  // A new episode forgets the last move: nothing to undo.
+  robot.script.push_back(tilted(5));
+  robot.script.push_back(tilted(6));
+  task.reset();
+  CHECK(task.step(3).reward == cfg.reward_in_range);
+}
+
+TEST_CASE("every action's command takes action_ms, so a move a limit refuses still takes its time") {
+  ScriptedMega robot;
+  MegaBalanceConfig cfg;
+  cfg.action_ms = 85;
+  robot.script = {tilted(0), tilted(1)};
+  MegaBalanceTask task(robot, cfg);
+  task.reset();
+  task.step(4);
+  CHECK(robot.commands.back().duration_ms == 85);
+  CHECK(MegaBalanceConfig{}.action_ms >= 62);  // the firmware's 10-step move fits in the default
+}
+
 TEST_CASE("an episode is truncated after episode_steps, or terminated on a fall when asked") {
   ScriptedMega robot;
   MegaBalanceConfig cfg;

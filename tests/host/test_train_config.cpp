@@ -34,3 +34,20 @@ TEST_CASE("a run's config.json that is no object or names no learner or task by 
   }
   CHECK(train_config_from_json(nlohmann::json::parse(R"({"learner": "neat", "run": {}})")).learner == "neat");
 }
+
+TEST_CASE("a mega-balance run saved before action_ms and reward_undo existed resumes the task it ran") {
+  const nlohmann::json saved = {{"learner", "dqn"},
+                                {"task_name", "mega-balance"},
+                                {"task", {{"reward_in_range", 0.2}, {"episode_steps", 100}}}};
+  const TrainConfig old = train_config_from_json(saved);
+  CHECK(old.mega_balance.action_ms == 0);
+  CHECK(old.mega_balance.reward_undo == 0.2);  // undoing paid as any move in range
+  CHECK(old.mega_balance.episode_steps == 100);
+  // A run that saved them keeps its own values.
+  nlohmann::json now = saved;
+  now["task"]["action_ms"] = 90;
+  now["task"]["reward_undo"] = -0.1;
+  const TrainConfig current = train_config_from_json(now);
+  CHECK(current.mega_balance.action_ms == 90);
+  CHECK(current.mega_balance.reward_undo == -0.1);
+}

@@ -198,6 +198,9 @@ TEST_CASE("bad command lines and configs exit 2 and name the key and the value")
       {{bin("hostd"), "train", "--config", (dir / "badkey.json").string()}, {"task.tilt_treshold", "5"}},
       {{bin("hostd"), "train", "--preset", "fancy"}, {"fancy"}},
       {{bin("hostd"), "train", "--steps", "many"}, {"--steps", "many"}},
+      {{bin("hostd"), "eval"}, {"--policy", "--baseline"}},
+      {{bin("hostd"), "eval", "--baseline", "walk"}, {"walk", "gait-hips"}},
+      {{bin("hostd"), "train", "--pushes", "--port", "/dev/ttyUSB0"}, {"--pushes", "--port /dev/ttyUSB0"}},
       {{bin("gaitlab-emu"), "--robot", "hexapod", "--pty", (dir / "p").string()}, {"hexapod"}},
   };
   for (const auto& c : cases) {
@@ -272,6 +275,28 @@ TEST_CASE("budgets, ports, config sizes and resume targets that cannot work exit
   CHECK_THAT(huge.err(), Catch::Contains("dqn.temperature"));
   CHECK(huge.err().size() < 500);
   fs::remove_all(dir);
+}
+
+TEST_CASE("hostd eval --baseline scores a blind gait alike over the pty and in-process, and --pushes changes its world") {
+  auto eval = [](std::vector<std::string> extra) {
+    std::vector<std::string> args = {bin("hostd"), "eval", "--baseline", "gait-hips", "--episodes", "1", "--seed", "3"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    ChildProcess p(args);
+    const auto code = p.wait_exit(60s);
+    INFO(p.err());
+    REQUIRE(code == 0);
+    return nlohmann::json::parse(p.out());
+  };
+  const nlohmann::json pty = eval({});
+  const nlohmann::json in_process = eval({"--in-process"});
+  CHECK(pty.at("baseline") == "gait-hips");
+  CHECK(pty.at("steps") == 200);
+  CHECK(pty.at("mean_reward").get<double>() == in_process.at("mean_reward").get<double>());
+  const nlohmann::json pushed = eval({"--pushes"});
+  CHECK(pushed.at("mean_reward").get<double>() == eval({"--pushes", "--in-process"}).at("mean_reward").get<double>());
+  // The pushes tip the blind gait past the tilt threshold: it falls where it stood before.
+  CHECK(pty.at("falls") == 0);
+  CHECK(pushed.at("falls").get<int>() > 0);
 }
 
 TEST_CASE("every learner trains on the walker in-process, leaves a policy and a checkpoint, and hostd eval replays it") {

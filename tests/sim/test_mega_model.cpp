@@ -10,6 +10,7 @@
 #include "sim/mega/mega_model.hpp"
 
 using gaitlab::sim::MegaModel;
+using gaitlab::sim::MegaParams;
 
 namespace {
 
@@ -202,4 +203,30 @@ TEST_CASE("the accelerometer clips to its 13-bit range") {
   CHECK(raw[0] == gaitlab::sim::Adxl345Model::kRawMax);
   CHECK(raw[1] == gaitlab::sim::Adxl345Model::kRawMin);
   CHECK(raw[2] == 128);
+}
+
+TEST_CASE("a push tilts the hanging robot away from it while it lasts, and it hangs level again after") {
+  MegaParams p;
+  p.pushes.enabled = true;
+  p.pushes.first_s = 0.2;
+  p.pushes.ramp_s = 0.3;
+  p.pushes.hold_min_s = p.pushes.hold_max_s = 2.0;
+  p.pushes.gap_min_s = p.pushes.gap_max_s = 100.0;  // one push in this test
+  p.pushes.force_min_n = p.pushes.force_max_n = 3.0;
+  MegaModel m(p, 1);
+  const double level = m.pitch_rad();
+  double push = 0.0;
+  for (int i = 0; i < 2400; ++i) {  // to the end of the hold
+    m.step();
+    if (m.push_n() != 0.0) push = m.push_n();
+  }
+  REQUIRE(std::abs(push) == Approx(3.0));
+  CHECK(std::abs(m.push_n()) == Approx(3.0));
+  // A forward push (+x) below the support swings the body's bottom forward: negative pitch.
+  const double pushed = m.pitch_rad() - level;
+  CHECK(pushed * push < 0);
+  CHECK(std::abs(pushed) > 3.0 * std::numbers::pi / 180.0);
+  for (int i = 0; i < 3000; ++i) m.step();
+  CHECK(m.push_n() == 0.0);
+  CHECK(std::abs(m.pitch_rad() - level) < 1.5 * std::numbers::pi / 180.0);
 }
