@@ -75,7 +75,8 @@ MegaModel::MegaModel(const MegaParams& params, uint64_t seed)
   dGeomSetData(ground, reinterpret_cast<void*>(GeomKind::Ground));
 
   const double disc_top = p.disc_height_m;
-  const double ankle_z = disc_top + p.foot_size_m[2] + p.ankle_above_foot_m;
+  const double sole_z = disc_top + p.foot_clearance_m;
+  const double ankle_z = sole_z + p.foot_size_m[2] + p.ankle_above_foot_m;
   const double knee_z = ankle_z + p.lower_leg_m;
   const double hip_z = knee_z + p.upper_leg_m;
   const double body_z = hip_z + p.hip_below_body_m + 0.5 * p.body_size_m[2];
@@ -107,7 +108,7 @@ MegaModel::MegaModel(const MegaParams& params, uint64_t seed)
     dBodySetMass(lower, &m);
 
     dBodyID foot = dBodyCreate(ode_->world);
-    dBodySetPosition(foot, p.foot_forward_m, y, disc_top + 0.5 * p.foot_size_m[2]);
+    dBodySetPosition(foot, p.foot_forward_m, y, sole_z + 0.5 * p.foot_size_m[2]);
     dMassSetBoxTotal(&m, p.foot_mass_kg, p.foot_size_m[0], p.foot_size_m[1], p.foot_size_m[2]);
     dBodySetMass(foot, &m);
     dGeomID foot_geom = dCreateBox(ode_->space, p.foot_size_m[0], p.foot_size_m[1], p.foot_size_m[2]);
@@ -115,7 +116,7 @@ MegaModel::MegaModel(const MegaParams& params, uint64_t seed)
     dGeomSetData(foot_geom, reinterpret_cast<void*>(GeomKind::Foot));
 
     dBodyID disc = dBodyCreate(ode_->world);
-    dBodySetPosition(disc, 0, y, 0.5 * p.disc_height_m);
+    dBodySetPosition(disc, 0, side == 0 ? p.disc_offset_y_m : -p.disc_offset_y_m, 0.5 * p.disc_height_m);
     dMassSetCylinderTotal(&m, p.disc_mass_kg, 3, p.disc_radius_m, p.disc_height_m);
     dBodySetMass(disc, &m);
     dGeomID disc_geom = dCreateCylinder(ode_->space, p.disc_radius_m, p.disc_height_m);  // axis = z

@@ -46,6 +46,8 @@ struct MegaParams {
   double ankle_above_foot_m = 0.005; // ankle axis above the foot's top face
   double foot_mass_kg = 0.015;
   double disc_radius_m = 0.045;
+  double disc_offset_y_m = 0.047;   // disc centres: 4 mm apart at the rims, each foot on the inner half
+  double foot_clearance_m = 0.001;  // soles above the discs as built: the support carries the robot
   double disc_height_m = 0.008;
   double disc_mass_kg = 0.040;
 

@@ -19,7 +19,7 @@ struct Rig {
   MegaModel model;
   gaitlab::sim::MegaSimHal hal{model};
 
-  explicit Rig(uint64_t seed = 1) : model({}, seed) {}
+  explicit Rig(uint64_t seed = 1, const MegaParams& params = {}) : model(params, seed) {}
   void move(const int16_t targets[MegaModel::kJoints], uint16_t duration_ms = 0) {
     hal.joints_move(targets, MegaModel::kJoints, duration_ms);
   }
@@ -85,7 +85,11 @@ TEST_CASE("a 10-step command turns the joint's hinge by 10/2048 of a turn") {
 }
 
 TEST_CASE("the hinge follows the rotor while stepping and is on it soon after the last step") {
-  Rig r;
+  // Hung clear of its disc: a bending knee tips the toe down onto it, and then the rated 34 mN*m
+  // lifts the robot's weight no faster than the servo allows (the drive train is what is tested).
+  MegaParams clear;
+  clear.foot_clearance_m = 0.05;
+  Rig r(1, clear);
   const int16_t targets[MegaModel::kJoints] = {0, 100, 0, 0, 0, 0};
   r.move(targets);
   double worst_lag_rad = 0.0;
