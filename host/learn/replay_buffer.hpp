@@ -3,6 +3,7 @@
 // batch of fixed size, so an update allocates nothing. ReplayBuffer holds discrete actions (DQN),
 // VectorReplayBuffer continuous ones (DDPG); both keep their records in one TransitionRing.
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -59,10 +60,13 @@ class TransitionRing {
   Eigen::Index reward_at() const { return action_at_ + action_width_; }
   Eigen::Index done_at() const { return reward_at() + 1; }
 
+  // The records are a JSON binary value: the run directory stores them in the checkpoint's sidecar
+  // (host/run/run_dir.hpp), not as text. Checkpoints written before the sidecar hold them as base64.
   nlohmann::json to_json(const std::string& layout) const {
+    const auto* first = reinterpret_cast<const uint8_t*>(data_.data());
     return {{"capacity", capacity()}, {"obs_dim", obs_dim_}, {"action_width", action_width_}, {"size", size_},
             {"next", next_}, {"added", added_}, {"layout", layout},
-            {"records", floats_to_base64(data_.data(), static_cast<size_t>(record_size()) * static_cast<size_t>(size_))}};
+            {"records", nlohmann::json::binary(std::vector<uint8_t>(first, first + record_bytes(size_)))}};
   }
 
   // The ring must already have the capacity, obs_dim and action width recorded in j.
@@ -80,8 +84,18 @@ class TransitionRing {
       if (n < 0 || n > capacity() || next < 0 || next >= capacity()) {
         throw ConfigError("checkpoint.replay.size: " + std::to_string(n) + " is out of range");
       }
-      base64_to_floats(j.at("records").get<std::string>(), data_.data(),
-                       static_cast<size_t>(record_size()) * static_cast<size_t>(n), "checkpoint.replay.records");
+      const auto& records = j.at("records");
+      if (records.is_string()) {
+        base64_to_floats(records.get<std::string>(), data_.data(), record_bytes(n) / sizeof(float),
+                         "checkpoint.replay.records");
+      } else {
+        const auto& bytes = records.get_binary();
+        if (bytes.size() != record_bytes(n)) {
+          throw ConfigError("checkpoint.replay.records: " + std::to_string(bytes.size()) + " bytes, expected " +
+                            std::to_string(record_bytes(n)) + " for " + std::to_string(n) + " transitions");
+        }
+        std::memcpy(data_.data(), bytes.data(), bytes.size());
+      }
       size_ = n;
       next_ = next;
       added_ = j.at("added").get<int64_t>();
@@ -92,6 +106,9 @@ class TransitionRing {
 
  private:
   Eigen::Index record_size() const { return action_at_ + action_width_ + 2; }
+  size_t record_bytes(int transitions) const {
+    return static_cast<size_t>(record_size()) * static_cast<size_t>(transitions) * sizeof(float);
+  }
 
   Eigen::MatrixXf data_;
   int obs_dim_ = 0;

@@ -7,16 +7,19 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <stdexcept>
 #include <vector>
 
 #include "host/config/config_error.hpp"
 #include "host/config/json_file.hpp"
+#include "host/learn/blob.hpp"
 #include "host/run/log_keys.hpp"
 
 namespace gaitlab::host {
@@ -33,10 +36,11 @@ constexpr const char* kTmp = ".tmp";
   throw std::runtime_error(what + " " + path.string() + ": " + std::strerror(err));
 }
 
-void write_all(int fd, const std::string& text, const fs::path& path) {
+void write_all(int fd, const void* data, size_t size, const fs::path& path) {
+  const auto* p = static_cast<const char*>(data);
   size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+  while (done < size) {
+    const ssize_t n = ::write(fd, p + done, size - done);
     if (n < 0) {
       if (errno == EINTR) continue;
       fail("cannot write", path, errno);
@@ -45,21 +49,27 @@ void write_all(int fd, const std::string& text, const fs::path& path) {
   }
 }
 
+void write_all(int fd, const std::string& text, const fs::path& path) { write_all(fd, text.data(), text.size(), path); }
+
 void sync_directory(const fs::path& dir) {
   const Fd fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
   if (fd.get() < 0) fail("cannot open directory", dir, errno);
   if (::fsync(fd.get()) != 0) fail("cannot flush directory", dir, errno);
 }
 
-// `text` in `path`.tmp, on the disk; returns the temporary's path.
-fs::path write_temp(const fs::path& path, const std::string& text) {
+// `pieces`, back to back, in `path`.tmp, on the disk; returns the temporary's path.
+fs::path write_temp(const fs::path& path, const std::vector<SplitCheckpoint::Span>& pieces) {
   const fs::path tmp = path.string() + kTmp;
   Fd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
   if (fd.get() < 0) fail("cannot write", tmp, errno);
-  write_all(fd.get(), text, tmp);
+  for (const auto& piece : pieces) write_all(fd.get(), piece.data, piece.size, tmp);
   if (::fsync(fd.get()) != 0) fail("cannot flush", tmp, errno);
   if (::close(fd.release()) != 0) fail("cannot flush", tmp, errno);
   return tmp;
+}
+
+fs::path write_temp(const fs::path& path, const std::string& text) {
+  return write_temp(path, {{reinterpret_cast<const uint8_t*>(text.data()), text.size()}});
 }
 
 void rename_over(const fs::path& tmp, const fs::path& path) {
@@ -75,6 +85,140 @@ void remove_stale_temporaries(const fs::path& dir) {
     const std::string name = e.path().filename().string();
     if (name.size() > std::strlen(kTmp) && name.ends_with(kTmp)) fs::remove(e.path(), ec);
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The checkpoint's sidecar: its binary values (replay records), out of the JSON
+// ---------------------------------------------------------------------------------------------
+//
+// checkpoints/blobs-<generation>.bin, generation 000001, 000002, ... (one more than any sidecar in
+// the directory), is:
+//   bytes 0-7   "GLBLOBS1" (the format and its version)
+//   bytes 8-    the checkpoint's binary values back to back, no padding, each where latest.json's
+//               reference {"blob": {"offset": o, "bytes": n}} says (offsets from the start of the file)
+// and latest.json names it: "blobs": {"file": "blobs-000042.bin", "bytes": <the file's length>,
+// "fnv1a64": "<16 hex digits: FNV-1a 64 of the whole file>"}. A replay buffer's records are float32,
+// little-endian, in the layout its "layout" field spells out.
+//
+// A save writes the sidecar under a name no checkpoint has used (to .tmp, fsync, rename, fsync the
+// directory), then latest.json that names it (the same way), and only then deletes the older
+// sidecars. A crash at any point leaves latest.json naming a sidecar that is whole and on disk: the
+// old pair or the new one, plus at worst an unnamed sidecar, which the next open or save removes.
+constexpr char kBlobMagic[] = "GLBLOBS1";
+constexpr size_t kBlobHeader = sizeof kBlobMagic - 1;
+constexpr const char* kBlobPrefix = "blobs-";
+constexpr const char* kBlobSuffix = ".bin";
+
+// The generation of a sidecar's file name, or nullopt when the name is not one.
+std::optional<int64_t> blob_generation(const std::string& name) {
+  const size_t prefix = std::strlen(kBlobPrefix);
+  const size_t suffix = std::strlen(kBlobSuffix);
+  if (name.size() <= prefix + suffix || !name.starts_with(kBlobPrefix) || !name.ends_with(kBlobSuffix)) return {};
+  const std::string digits = name.substr(prefix, name.size() - prefix - suffix);
+  if (digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) return {};
+  return std::stoll(digits);
+}
+
+std::vector<fs::path> blob_files(const fs::path& dir) {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (blob_generation(e.path().filename().string())) files.push_back(e.path());
+  }
+  return files;
+}
+
+std::string blob_file_name(int64_t generation) {
+  char name[48];
+  std::snprintf(name, sizeof name, "%s%06lld%s", kBlobPrefix, static_cast<long long>(generation), kBlobSuffix);
+  return name;
+}
+
+std::string hex64(uint64_t v) {
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(v));
+  return text;
+}
+
+// Deletes every sidecar in `dir` but `keep` (none when empty). A failure leaves an unnamed file,
+// which the next save retries.
+void remove_blob_files_except(const fs::path& dir, const std::string& keep) {
+  std::error_code ec;
+  for (const auto& f : blob_files(dir)) {
+    if (f.filename() != keep) fs::remove(f, ec);
+  }
+}
+
+// The sidecar file name a checkpoint's JSON records, or "" when it records none.
+std::string named_sidecar(const nlohmann::json& text) {
+  if (!text.is_object()) return "";
+  const auto blobs = text.find("blobs");
+  if (blobs == text.end() || !blobs->is_object()) return "";
+  const auto file = blobs->find("file");
+  return file != blobs->end() && file->is_string() ? file->get<std::string>() : "";
+}
+
+// Opening a run: sidecars that latest.json does not name are a crash's (between a sidecar's rename
+// and latest.json's, or before the old one's deletion) and go.
+void remove_unnamed_sidecars(const fs::path& checkpoint) {
+  if (blob_files(checkpoint.parent_path()).empty()) return;  // spares an older run's inline replay a parse
+  std::string named;
+  std::error_code ec;
+  if (fs::exists(checkpoint, ec)) {
+    try {
+      named = named_sidecar(read_json_file(checkpoint, "checkpoint"));
+    } catch (const ConfigError&) {
+      return;  // an unreadable checkpoint: everything stays for whoever looks into it
+    }
+  }
+  remove_blob_files_except(checkpoint.parent_path(), named);
+}
+
+// The sidecar `text` names, read, checked and joined back into it; nullopt when the file does not
+// exist (a concurrent save may just have replaced it). Anything else wrong is a ConfigError naming
+// the file.
+std::optional<nlohmann::json> join_sidecar(nlohmann::json text, const fs::path& checkpoint) {
+  const nlohmann::json record = text["blobs"];
+  text.erase("blobs");
+  const auto file = record.find("file");
+  const auto bytes = record.find("bytes");
+  const auto sum = record.find("fnv1a64");
+  if (!record.is_object() || file == record.end() || !file->is_string() || !blob_generation(file->get<std::string>()) ||
+      bytes == record.end() || !bytes->is_number_unsigned() || sum == record.end() || !sum->is_string()) {
+    throw ConfigError("checkpoint " + checkpoint.string() + ": \"blobs\" " + excerpt(record.dump()) +
+                      " is not {\"file\": \"blobs-<n>.bin\", \"bytes\": <n>, \"fnv1a64\": \"<hex>\"}");
+  }
+  const fs::path path = checkpoint.parent_path() / file->get<std::string>();
+  const std::string name = "checkpoint sidecar " + path.string();
+  const Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  if (fd.get() < 0) {
+    if (errno == ENOENT) return std::nullopt;
+    throw ConfigError(name + ": cannot be read (" + std::strerror(errno) + ")");
+  }
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0) throw ConfigError(name + ": cannot be read (" + std::strerror(errno) + ")");
+  const uint64_t expected = bytes->get<uint64_t>();
+  if (static_cast<uint64_t>(st.st_size) != expected) {
+    throw ConfigError(name + " holds " + std::to_string(st.st_size) + " bytes, " + checkpoint.filename().string() +
+                      " records " + std::to_string(expected) + " (truncated, or not this checkpoint's)");
+  }
+  const auto size = static_cast<size_t>(expected);
+  const auto data = std::make_unique_for_overwrite<uint8_t[]>(size);  // tens of MB: no zeroing first
+  for (size_t done = 0; done < size;) {
+    const ssize_t n = ::read(fd.get(), data.get() + done, size - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw ConfigError(name + ": cannot be read (" + (n < 0 ? std::strerror(errno) : "short read") + ")");
+    done += static_cast<size_t>(n);
+  }
+  const std::string actual = hex64(fnv1a64(data.get(), size));
+  if (actual != sum->get<std::string>()) {
+    throw ConfigError(name + ": checksum fnv1a64 " + actual + ", " + checkpoint.filename().string() + " records " +
+                      excerpt(sum->get<std::string>()) + " (corrupt, or not this checkpoint's)");
+  }
+  if (size < kBlobHeader || std::memcmp(data.get(), kBlobMagic, kBlobHeader) != 0) {
+    throw ConfigError(name + ": does not start with " + kBlobMagic);
+  }
+  return join_blobs(std::move(text), data.get(), size, path.string());
 }
 
 // Takes the run's lock, or names the process that holds it.
@@ -170,8 +314,21 @@ nlohmann::json read_run_config(const fs::path& dir) {
 std::optional<nlohmann::json> read_run_checkpoint(const fs::path& dir) {
   std::error_code ec;
   const fs::path path = RunDir::checkpoint_path_of(dir);
-  if (!fs::exists(path, ec)) return std::nullopt;
-  return read_json_file(path, "checkpoint");
+  std::string missing;  // the sidecar the previous attempt found missing
+  for (;;) {
+    if (!fs::exists(path, ec)) return std::nullopt;
+    nlohmann::json text = read_json_file(path, "checkpoint");
+    if (!text.is_object() || !text.contains("blobs")) return text;  // no binary values, or written before sidecars
+    const std::string named = named_sidecar(text);
+    if (auto joined = join_sidecar(std::move(text), path)) return joined;
+    // --init-from reads a run that may be training: its save can replace the pair between our two
+    // reads. Missing twice under the same name, the sidecar is truly gone.
+    if (named == missing) {
+      throw ConfigError("checkpoint " + path.string() + " names " + named + ", which is missing from " +
+                        path.parent_path().string());
+    }
+    missing = named;
+  }
 }
 
 RunDir RunDir::open(const fs::path& dir) {
@@ -180,6 +337,7 @@ RunDir RunDir::open(const fs::path& dir) {
   // Only a writer holding the lock creates temporaries, and none holds it now: these are a kill's.
   remove_stale_temporaries(dir);
   remove_stale_temporaries(dir / "checkpoints");
+  remove_unnamed_sidecars(RunDir::checkpoint_path_of(dir));
   return RunDir(dir, std::move(lock));
 }
 
@@ -206,9 +364,7 @@ void RunDir::rollback_log(std::optional<int64_t> keep) {
   log_lines_ = static_cast<int64_t>(lines.size());
 }
 
-void RunDir::write_checkpoint(const nlohmann::json& state) const {
-  atomic_write(checkpoint_path(), state.dump() + "\n");
-}
+void RunDir::write_checkpoint(const nlohmann::json& state) const { write_checkpoint_files(state, nullptr); }
 
 std::optional<nlohmann::json> RunDir::read_checkpoint() const { return read_run_checkpoint(dir_); }
 
@@ -217,12 +373,44 @@ void RunDir::write_policy(const nlohmann::json& policy) const {
 }
 
 void RunDir::write_checkpoint_and_policy(const nlohmann::json& state, const nlohmann::json& policy) const {
-  const fs::path checkpoint_tmp = write_temp(checkpoint_path(), state.dump() + "\n");
-  const fs::path policy_tmp = write_temp(policy_path(), policy.dump(2) + "\n");
-  rename_over(checkpoint_tmp, checkpoint_path());
-  rename_over(policy_tmp, policy_path());
-  sync_directory(checkpoint_path().parent_path());
-  sync_directory(dir_);
+  write_checkpoint_files(state, &policy);
+}
+
+// The sidecar first, under a fresh name, renamed and its directory flushed before latest.json can
+// name it; the older sidecars last, once the new latest.json is on disk (the format and the crash
+// cases are above join_sidecar).
+void RunDir::write_checkpoint_files(const nlohmann::json& state, const nlohmann::json* policy) const {
+  const fs::path dir = checkpoint_path().parent_path();
+  SplitCheckpoint split = split_blobs(state, kBlobHeader);
+  std::string sidecar;
+  if (!split.blobs.empty()) {
+    int64_t generation = 0;
+    for (const auto& f : blob_files(dir)) generation = std::max(generation, *blob_generation(f.filename().string()));
+    sidecar = blob_file_name(generation + 1);
+    std::vector<SplitCheckpoint::Span> pieces{{reinterpret_cast<const uint8_t*>(kBlobMagic), kBlobHeader}};
+    pieces.insert(pieces.end(), split.blobs.begin(), split.blobs.end());
+    uint64_t sum = kFnv1a64Init;
+    for (const auto& p : pieces) sum = fnv1a64(p.data, p.size, sum);
+    rename_over(write_temp(dir / sidecar, pieces), dir / sidecar);
+    sync_directory(dir);
+    split.text["blobs"] = {{"file", sidecar}, {"bytes", split.bytes}, {"fnv1a64", hex64(sum)}};
+  }
+  fs::path policy_tmp;
+  try {
+    const fs::path checkpoint_tmp = write_temp(checkpoint_path(), split.text.dump() + "\n");
+    if (policy) policy_tmp = write_temp(policy_path(), policy->dump(2) + "\n");
+    rename_over(checkpoint_tmp, checkpoint_path());
+  } catch (...) {
+    // A full disk: the previous pair stands, and nothing names the new sidecar, which would only hold
+    // the space the disk lacks.
+    std::error_code ec;
+    if (!sidecar.empty()) fs::remove(dir / sidecar, ec);
+    throw;
+  }
+  if (policy) rename_over(policy_tmp, policy_path());
+  sync_directory(dir);
+  if (policy) sync_directory(dir_);
+  remove_blob_files_except(dir, sidecar);
 }
 
 std::vector<nlohmann::json> RunDir::read_log() const {

@@ -1,7 +1,9 @@
 #pragma once
-// runs/<id>/: config.json, log.jsonl (one JSON object per episode), checkpoints/, policy.json,
-// curve.png, lock. Every file that a crash could leave half-written is replaced atomically; every
-// write is checked, so a full disk stops the run with a message instead of losing lines.
+// runs/<id>/: config.json, log.jsonl (one JSON object per episode), checkpoints/ (latest.json and the
+// binary sidecar it names, blobs-<generation>.bin, holding its replay buffer: format in run_dir.cpp),
+// policy.json, curve.png, lock. Every file that a crash could leave half-written is replaced
+// atomically; every write is checked, so a full disk stops the run with a message instead of losing
+// lines.
 #include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -41,7 +43,10 @@ class Fd {
 
 // A run's config.json and latest checkpoint, read without opening the run for writing (--init-from
 // reads a run that may still be training). Throw ConfigError naming the path when it is not a run or
-// a file is not valid JSON.
+// a file is not valid JSON. The checkpoint comes back whole: the binary values its sidecar holds are
+// JSON binary values again, after the sidecar's size and checksum matched what latest.json records
+// (a ConfigError naming the sidecar when they do not, or when it is missing). A checkpoint written
+// before sidecars, its replay inline as base64, reads as it always did.
 nlohmann::json read_run_config(const std::filesystem::path& dir);
 std::optional<nlohmann::json> read_run_checkpoint(const std::filesystem::path& dir);
 
@@ -77,6 +82,8 @@ class RunDir {
   // Keeps the first `keep` lines of log.jsonl (all when nullopt) and drops the rest with any torn
   // line: a resume continues the log from its checkpoint, not from where the crash happened.
   void rollback_log(std::optional<int64_t> keep);
+  // JSON binary values in `state` (a replay buffer's records) go into a new sidecar, the rest into
+  // latest.json, which names the sidecar; a crash at any moment leaves the old pair or the new one.
   void write_checkpoint(const nlohmann::json& state) const;
   std::optional<nlohmann::json> read_checkpoint() const;
   void write_policy(const nlohmann::json& policy) const;
@@ -91,6 +98,7 @@ class RunDir {
  private:
   RunDir(std::filesystem::path dir, Fd lock);
   void open_log();
+  void write_checkpoint_files(const nlohmann::json& state, const nlohmann::json* policy) const;
 
   std::filesystem::path dir_;
   Fd lock_;  // flock'ed while this process writes the run

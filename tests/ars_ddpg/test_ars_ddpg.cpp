@@ -10,6 +10,7 @@
 #include "host/learn/mlp.hpp"
 #include "host/learn/normalizer.hpp"
 #include "host/learn/replay_buffer.hpp"
+#include "tests/learn/through_storage.hpp"
 
 using namespace gaitlab::host;
 
@@ -93,9 +94,9 @@ class FakeContext : public TrainContext {
     return should_stop(total_steps, episodes) || iterations >= max_iterations;
   }
   void on_episode(const EpisodeStats& stats) override { reports.push_back(stats); }
-  // Through text, as the run directory stores it, so the round trip covers serialisation too.
+  // As the run directory stores it, so the round trip covers serialisation too.
   void save_checkpoint(const nlohmann::json& state) override {
-    checkpoint = nlohmann::json::parse(state.dump());
+    checkpoint = gaitlab::test::through_storage(state);
     ++checkpoints;
   }
   void save_policy(const nlohmann::json& p) override { policy = nlohmann::json::parse(p.dump()); }
@@ -196,7 +197,7 @@ TEST_CASE("mlp input gradient matches finite differences") {
   }
 }
 
-TEST_CASE("vector replay buffer returns stored transitions and restores from json") {
+TEST_CASE("vector replay buffer returns stored transitions and restores from its stored checkpoint") {
   VectorReplayBuffer buffer(4, 2, 3);
   for (int i = 0; i < 6; ++i) {
     const float f = static_cast<float>(i);
@@ -205,7 +206,7 @@ TEST_CASE("vector replay buffer returns stored transitions and restores from jso
   CHECK(buffer.size() == 4);
   CHECK(buffer.added() == 6);
   VectorReplayBuffer copy(4, 2, 3);
-  copy.restore(nlohmann::json::parse(buffer.to_json().dump()));
+  copy.restore(gaitlab::test::through_storage(buffer.to_json()));
   Rng a = make_rng(1);
   Rng b = make_rng(1);
   VectorReplayBatch ba(2, 3, 16);

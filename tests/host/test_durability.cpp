@@ -76,7 +76,7 @@ TEST_CASE("training that ends on a link error saves a checkpoint and a policy th
 
   REQUIRE(fs::exists(run.checkpoint_path()));
   REQUIRE(fs::exists(run.policy_path()));
-  const nlohmann::json checkpoint = read(run.checkpoint_path());
+  const nlohmann::json checkpoint = *run.read_checkpoint();  // latest.json and its replay sidecar
   CHECK(checkpoint["loop"]["episodes"] == 3);
   CHECK(checkpoint["log_lines"] == 3);
   CHECK(run.read_log().size() == 3);

@@ -1,6 +1,6 @@
 // hostd's run directories when a run ends badly or is resumed: the link dies, Ctrl-C while
 // connecting, a start that fails, a crash after the last checkpoint, a second process, a crash right
-// after a rename.
+// after a rename, a checkpoint from before the replay sidecar.
 #include <catch2/catch.hpp>
 #include <pty.h>
 #include <unistd.h>
@@ -9,6 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "host/learn/blob.hpp"
 #include "tests/integration/hostd_support.hpp"
 
 using namespace gaitlab::test;
@@ -164,5 +165,40 @@ TEST_CASE("the checkpoint's directory is flushed after its rename, so a crash ri
   CHECK(renamed);
   CHECK_FALSE(dir_fd.empty());
   CHECK(synced);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("train --resume continues a run whose checkpoint holds its replay inline, as hostd wrote it before the sidecar") {
+  const fs::path dir = fresh_dir("gaitlab-it", "inline-replay");
+  ChildProcess first({bin("hostd"), "train", "--task", "walker", "--learner", "dqn", "--steps", "300", "--quiet",
+                      "--run-dir", (dir / "runs").string()});
+  REQUIRE(first.wait_exit(60s) == 0);
+  const auto run = run_dir_in(dir / "runs");
+  REQUIRE(run);
+  // Rewrite the checkpoint in the old format: the records as base64 in latest.json, no sidecar.
+  const fs::path checkpoints = *run / "checkpoints";
+  nlohmann::json text = read_json(checkpoints / "latest.json");
+  const std::string sidecar_name = text.at("blobs").at("file").get<std::string>();
+  const std::string sidecar = slurp(checkpoints / sidecar_name);
+  REQUIRE(sidecar.size() == text["blobs"]["bytes"].get<size_t>());
+  nlohmann::json& records = text["agent"]["replay"]["records"];
+  const auto offset = records.at("blob").at("offset").get<size_t>();
+  const auto bytes = records.at("blob").at("bytes").get<size_t>();
+  REQUIRE(offset + bytes <= sidecar.size());
+  records = gaitlab::host::bytes_to_base64(sidecar.data() + offset, bytes);
+  text.erase("blobs");
+  std::ofstream(checkpoints / "latest.json", std::ios::trunc) << text.dump() << "\n";
+  fs::remove(checkpoints / sidecar_name);
+  REQUIRE(text["agent"]["replay"]["added"] == 300);
+
+  ChildProcess resume({bin("hostd"), "train", "--resume", run->string(), "--steps", "600", "--quiet"});
+  const std::optional<int> resumed = resume.wait_exit(60s);
+  INFO("the resume said: " << resume.err());
+  REQUIRE(resumed == 0);
+  const nlohmann::json after = read_json(checkpoints / "latest.json");
+  CHECK(after.contains("blobs"));
+  CHECK(after["loop"]["total_steps"].get<int64_t>() >= 600);
+  // The replay came back with the old run's transitions: it counts every step since the run began.
+  CHECK(after["agent"]["replay"]["added"] == after["loop"]["total_steps"]);
   fs::remove_all(dir);
 }

@@ -8,6 +8,7 @@
 #include "host/learn/mlp.hpp"
 #include "host/learn/replay_buffer.hpp"
 #include "host/learn/rng.hpp"
+#include "tests/learn/through_storage.hpp"
 
 using namespace gaitlab::host;
 
@@ -182,13 +183,13 @@ TEST_CASE("replay buffer samples only stored transitions, and all of them", "[re
   CHECK(seen.size() == 4);
 }
 
-TEST_CASE("replay buffer restored from json holds the same transitions", "[replay]") {
+TEST_CASE("replay buffer restored from its stored checkpoint holds the same transitions", "[replay]") {
   ReplayBuffer buffer(4, 2);
   for (int i = 0; i < 6; ++i) {
     buffer.add(std::vector<float>{static_cast<float>(i), -1.0f}, i % 3, 0.25f * i, std::vector<float>{1.0f, 2.0f}, i % 2 == 0);
   }
   ReplayBuffer back(4, 2);
-  back.restore(nlohmann::json::parse(buffer.to_json().dump()));
+  back.restore(gaitlab::test::through_storage(buffer.to_json()));
   CHECK(back.size() == buffer.size());
   Rng ra = make_rng(5);
   Rng rb = make_rng(5);
@@ -203,6 +204,28 @@ TEST_CASE("replay buffer restored from json holds the same transitions", "[repla
 
   ReplayBuffer wrong(5, 2);
   CHECK_THROWS_WITH(wrong.restore(buffer.to_json()), Catch::Contains("capacity"));
+}
+
+TEST_CASE("replay records inline as base64, as checkpoints before the sidecar held them, still restore", "[replay]") {
+  ReplayBuffer buffer(4, 2);
+  for (int i = 0; i < 3; ++i) {
+    buffer.add(std::vector<float>{static_cast<float>(i), 0.5f}, i, 1.5f * i, std::vector<float>{-1.0f, 2.0f}, i == 2);
+  }
+  nlohmann::json old = buffer.to_json();
+  REQUIRE(old["records"].is_binary());
+  const std::vector<uint8_t> bytes = old["records"].get_binary();
+  old["records"] = bytes_to_base64(bytes.data(), bytes.size());
+  ReplayBuffer back(4, 2);
+  back.restore(old);
+  CHECK(back.to_json() == buffer.to_json());
+  CHECK(back.action_at(2) == 2);
+  CHECK(back.reward_at(1) == 1.5f);
+
+  old["records"] = bytes_to_base64(bytes.data(), bytes.size() - 4);
+  CHECK_THROWS_WITH(back.restore(old), Catch::Contains("checkpoint.replay.records"));
+  nlohmann::json short_binary = buffer.to_json();
+  short_binary["records"] = nlohmann::json::binary(std::vector<uint8_t>(bytes.begin(), bytes.end() - 4));
+  CHECK_THROWS_WITH(back.restore(short_binary), Catch::Contains("checkpoint.replay.records") && Catch::Contains("bytes"));
 }
 
 TEST_CASE("smooth l1 is quadratic inside delta and linear outside", "[loss]") {

@@ -6,6 +6,7 @@
 
 #include "host/learn/bench.hpp"
 #include "host/learn/dqn.hpp"
+#include "tests/learn/through_storage.hpp"
 
 using namespace gaitlab::host;
 
@@ -209,7 +210,7 @@ TEST_CASE("dqn restored from a checkpoint continues exactly like the uninterrupt
     Dqn original(c, 2, 2, 21);
     TwoStateBandit env;
     drive(original, env, 150);
-    const nlohmann::json saved = nlohmann::json::parse(original.checkpoint().dump());  // through text
+    const nlohmann::json saved = gaitlab::test::through_storage(original.checkpoint());
     TwoStateBandit env_copy = env;
 
     Dqn resumed(c, 2, 2, 999);  // a different seed: everything must come from the checkpoint
@@ -236,7 +237,7 @@ TEST_CASE("train_dqn resumed from its checkpoint ends where one long run ends", 
   first.max_episodes = 120;
   train_dqn(env_split, c, 5, first);
   REQUIRE_FALSE(first.checkpoints.empty());
-  const nlohmann::json saved = nlohmann::json::parse(first.checkpoints.back().dump());
+  const nlohmann::json saved = gaitlab::test::through_storage(first.checkpoints.back());
   FakeContext second;
   second.max_episodes = 300;
   train_dqn(env_split, c, 5, second, &saved);
