@@ -31,11 +31,7 @@ extern "C" void on_stop_signal(int) {
   errno = saved;
 }
 
-nlohmann::json stamped(const nlohmann::json& state, int64_t log_lines) {
-  nlohmann::json s = state;
-  s["log_lines"] = log_lines;
-  return s;
-}
+nlohmann::json log_stamp(int64_t log_lines) { return {{"log_lines", log_lines}}; }
 }  // namespace
 
 int stop_wake_fd() { return g_stop_pipe[0]; }
@@ -147,11 +143,11 @@ void RunContext::on_episode(const EpisodeStats& s) {
 }
 
 void RunContext::save_checkpoint(const nlohmann::json& state) {
-  run_.write_checkpoint(stamped(state, run_.log_lines()));
+  run_.write_checkpoint(state, log_stamp(run_.log_lines()));
 }
 
 void RunContext::save(const nlohmann::json& state, const nlohmann::json& policy) {
-  run_.write_checkpoint_and_policy(stamped(state, run_.log_lines()), policy);
+  run_.write_checkpoint_and_policy(state, policy, log_stamp(run_.log_lines()));
 }
 
 void RunContext::save_policy(const nlohmann::json& policy) { run_.write_policy(policy); }

@@ -364,7 +364,9 @@ void RunDir::rollback_log(std::optional<int64_t> keep) {
   log_lines_ = static_cast<int64_t>(lines.size());
 }
 
-void RunDir::write_checkpoint(const nlohmann::json& state) const { write_checkpoint_files(state, nullptr); }
+void RunDir::write_checkpoint(const nlohmann::json& state, const nlohmann::json& stamp) const {
+  write_checkpoint_files(state, nullptr, stamp);
+}
 
 std::optional<nlohmann::json> RunDir::read_checkpoint() const { return read_run_checkpoint(dir_); }
 
@@ -372,16 +374,19 @@ void RunDir::write_policy(const nlohmann::json& policy) const {
   atomic_write(policy_path(), policy.dump(2) + "\n");
 }
 
-void RunDir::write_checkpoint_and_policy(const nlohmann::json& state, const nlohmann::json& policy) const {
-  write_checkpoint_files(state, &policy);
+void RunDir::write_checkpoint_and_policy(const nlohmann::json& state, const nlohmann::json& policy,
+                                         const nlohmann::json& stamp) const {
+  write_checkpoint_files(state, &policy, stamp);
 }
 
 // The sidecar first, under a fresh name, renamed and its directory flushed before latest.json can
 // name it; the older sidecars last, once the new latest.json is on disk (the format and the crash
 // cases are above join_sidecar).
-void RunDir::write_checkpoint_files(const nlohmann::json& state, const nlohmann::json* policy) const {
+void RunDir::write_checkpoint_files(const nlohmann::json& state, const nlohmann::json* policy,
+                                    const nlohmann::json& stamp) const {
   const fs::path dir = checkpoint_path().parent_path();
   SplitCheckpoint split = split_blobs(state, kBlobHeader);
+  if (split.text.is_object()) split.text.update(stamp);
   std::string sidecar;
   if (!split.blobs.empty()) {
     int64_t generation = 0;
@@ -392,7 +397,7 @@ void RunDir::write_checkpoint_files(const nlohmann::json& state, const nlohmann:
     uint64_t sum = kFnv1a64Init;
     for (const auto& p : pieces) sum = fnv1a64(p.data, p.size, sum);
     rename_over(write_temp(dir / sidecar, pieces), dir / sidecar);
-    sync_directory(dir);
+    sync_directory(dir);  // else a power cut could keep latest.json's rename below and lose this one
     split.text["blobs"] = {{"file", sidecar}, {"bytes", split.bytes}, {"fnv1a64", hex64(sum)}};
   }
   fs::path policy_tmp;

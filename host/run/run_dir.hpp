@@ -84,12 +84,15 @@ class RunDir {
   void rollback_log(std::optional<int64_t> keep);
   // JSON binary values in `state` (a replay buffer's records) go into a new sidecar, the rest into
   // latest.json, which names the sidecar; a crash at any moment leaves the old pair or the new one.
-  void write_checkpoint(const nlohmann::json& state) const;
+  // `stamp`'s fields join latest.json's top level (RunContext's "log_lines") without a copy of a
+  // state that may hold tens of MB.
+  void write_checkpoint(const nlohmann::json& state, const nlohmann::json& stamp = nlohmann::json::object()) const;
   std::optional<nlohmann::json> read_checkpoint() const;
   void write_policy(const nlohmann::json& policy) const;
   // The checkpoint and policy.json as a pair: both written and flushed before either is renamed, so
   // a failed write (a full disk) leaves the previous pair, which matched as well.
-  void write_checkpoint_and_policy(const nlohmann::json& state, const nlohmann::json& policy) const;
+  void write_checkpoint_and_policy(const nlohmann::json& state, const nlohmann::json& policy,
+                                   const nlohmann::json& stamp = nlohmann::json::object()) const;
   // Reads every line of log.jsonl (for resume and the curve); a torn last line is skipped.
   std::vector<nlohmann::json> read_log() const;
   // Removes the whole directory: a run that failed before its first episode leaves nothing behind.
@@ -98,7 +101,8 @@ class RunDir {
  private:
   RunDir(std::filesystem::path dir, Fd lock);
   void open_log();
-  void write_checkpoint_files(const nlohmann::json& state, const nlohmann::json* policy) const;
+  void write_checkpoint_files(const nlohmann::json& state, const nlohmann::json* policy,
+                              const nlohmann::json& stamp) const;
 
   std::filesystem::path dir_;
   Fd lock_;  // flock'ed while this process writes the run
