@@ -122,7 +122,8 @@ int main(int argc, char** argv) {
   EvalArgs eval;
   CLI::App* eval_cmd = app.add_subcommand("eval", "Replay a policy.json (or a baseline) on a robot, greedily");
   CLI::Option* policy_opt = eval_cmd->add_option("--policy", eval.policy, "policy.json written by hostd train");
-  eval_cmd->add_option("--baseline", eval.baseline, "Instead of a policy: random, alternate-0..5, gait, lean (mega)")
+  eval_cmd->add_option("--baseline", eval.baseline,
+                       "Instead of a policy (the Mega): random, alternate-0..5, gait-hips, gait-knees, gait-ankles, lean")
       ->excludes(policy_opt);
   eval_cmd->add_option("--port", eval.connect.port, "Serial device or tcp://host:port; omit to emulate");
   eval_cmd->add_flag("--emulate", eval.emulate, "Evaluate on the emulator (the default without --port)");
