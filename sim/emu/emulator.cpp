@@ -79,6 +79,9 @@ const EmuOptions& validated(const EmuOptions& o) {
   if (o.robot != "mega" && o.robot != "brat") {
     throw std::invalid_argument("unknown robot '" + o.robot + "' (known: mega, brat)");
   }
+  if (o.pushes && o.robot != "mega") {
+    throw std::invalid_argument("pushes are the Mega's world; robot '" + o.robot + "' has none");
+  }
   return o;
 }
 

@@ -108,6 +108,14 @@ TEST_CASE("an unknown robot is refused with its name") {
   }
 }
 
+TEST_CASE("pushes are the Mega's world: a BRAT with pushes is refused, naming it") {
+  EmuOptions o;
+  o.robot = "brat";
+  o.pushes = true;
+  CHECK_THROWS_AS(Emulator(o), std::invalid_argument);
+  CHECK_THROWS_WITH(Emulator(o), Catch::Contains("pushes") && Catch::Contains("brat"));
+}
+
 TEST_CASE("a HELLO in-process is answered with the Mega's capabilities") {
   Emulator emu(EmuOptions{});
   std::vector<nlohmann::json> events;
