@@ -1,6 +1,6 @@
 #pragma once
 // ODE model of the seed-002 Mega biped: a 90 x 90 x 45 mm body hanging from a ball joint above it,
-// two legs of hip / knee / ankle pitch hinges, each driven by a 28BYJ-48, the feet standing on two
+// two legs of hip / knee / ankle pitch hinges, each driven by a 28BYJ-48, the soles just above two
 // free discs that slide on the ground. Dimensions, masses and their sources: sim/mega/README.md.
 //
 // Frames. World: x forward, y left, z up, ground plane z = 0. The body frame equals the world frame
