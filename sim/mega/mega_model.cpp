@@ -289,6 +289,11 @@ double MegaModel::roll_rad() const {
   return std::asin(std::clamp(static_cast<double>(r[9]), -1.0, 1.0));
 }
 
+void MegaModel::disc_centre_m(int side, double out[3]) const {
+  const dReal* p = dBodyGetPosition(ode_->discs[side == 0 ? 0 : 1]);
+  for (int k = 0; k < 3; ++k) out[k] = p[k];
+}
+
 double MegaModel::pitch_rad() const {
   const dReal* r = dBodyGetRotation(ode_->body);
   return std::asin(std::clamp(static_cast<double>(-r[8]), -1.0, 1.0));

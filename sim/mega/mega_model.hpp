@@ -119,6 +119,8 @@ class MegaModel {
   double roll_rad() const;             // about x, positive = left side up
   double pitch_rad() const;            // about y
   double push_n() const { return push_n_; }  // the push on the body now, along world +x (N)
+  // Ground truth: the centre of disc `side` (0 = left, 1 = right) in the world frame (m).
+  void disc_centre_m(int side, double out[3]) const;
 
   const MegaParams& params() const { return params_; }
 

@@ -209,6 +209,21 @@ TEST_CASE("the accelerometer clips to its 13-bit range") {
   CHECK(raw[2] == 128);
 }
 
+TEST_CASE("the discs stay side by side under the feet while the robot stands") {
+  // Built overlapping, the discs were once shot a metre away while the model settled.
+  Rig r;
+  r.run_s(2.0);
+  const MegaParams p;
+  for (int side = 0; side < 2; ++side) {
+    double c[3];
+    r.model.disc_centre_m(side, c);
+    INFO("disc " << side << " at " << c[0] << ", " << c[1] << ", " << c[2]);
+    CHECK(std::abs(c[0]) < 0.003);
+    CHECK(std::abs(c[1] - (side == 0 ? p.disc_offset_y_m : -p.disc_offset_y_m)) < 0.003);
+    CHECK(c[2] == Approx(0.5 * p.disc_height_m).margin(0.002));
+  }
+}
+
 TEST_CASE("a push tilts the hanging robot away from it while it lasts, and it hangs level again after") {
   MegaParams p;
   p.pushes.enabled = true;
