@@ -255,7 +255,12 @@ void MegaModel::step() {
   ensure_ode_for_this_thread();  // the thread that steps may not be the one that constructed
   drive_joints();
   push_n_ = settled_ ? pushes_.force_n(time_s()) : 0.0;  // the settling clock restarts at zero
-  if (push_n_ != 0.0) dBodyAddForce(ode_->body, push_n_, 0, 0);
+  if (push_n_ != 0.0) {
+    // Along the heading, not world x: the ball joint lets the body turn, and a push along a fixed
+    // axis then rolls it, which no pitch joint can answer.
+    const double yaw = yaw_rad();
+    dBodyAddForce(ode_->body, push_n_ * std::cos(yaw), push_n_ * std::sin(yaw), 0);
+  }
   dSpaceCollide(ode_->space, this, &Ode::near_callback);
   // QuickStep shuffles its constraint order with ODE's global RNG; reseeding makes each step a pure
   // function of the model's state, so equal seeds give equal runs even with other models alive.
@@ -292,6 +297,11 @@ double MegaModel::roll_rad() const {
 void MegaModel::disc_centre_m(int side, double out[3]) const {
   const dReal* p = dBodyGetPosition(ode_->discs[side == 0 ? 0 : 1]);
   for (int k = 0; k < 3; ++k) out[k] = p[k];
+}
+
+double MegaModel::yaw_rad() const {
+  const dReal* r = dBodyGetRotation(ode_->body);
+  return std::atan2(static_cast<double>(r[4]), static_cast<double>(r[0]));  // the body x axis, seen from above
 }
 
 double MegaModel::pitch_rad() const {

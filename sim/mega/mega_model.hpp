@@ -66,7 +66,7 @@ struct MegaParams {
   double servo_gain_per_s = 300.0;  // hinge follows the rotor: rad/s of correction per rad of error
 
   Adxl345Params accel{};
-  // Pushes on the body's centre along world x (push_schedule.hpp): off unless a world turns them on
+  // Pushes on the body's centre along its heading (push_schedule.hpp): off unless a world turns them on
   // (gaitlab-emu --pushes, hostd --pushes: sim/emu/emulator.hpp).
   MegaPushParams pushes{};
 };
@@ -118,7 +118,9 @@ class MegaModel {
   double tilt_rad() const;             // ground truth: body up-axis vs world vertical
   double roll_rad() const;             // about x, positive = left side up
   double pitch_rad() const;            // about y
-  double push_n() const { return push_n_; }  // the push on the body now, along world +x (N)
+  double yaw_rad() const;              // heading about world z: the support's ball joint lets it turn
+  // The push on the body now (N), horizontal along the body's heading: + from behind.
+  double push_n() const { return push_n_; }
   // Ground truth: the centre of disc `side` (0 = left, 1 = right) in the world frame (m).
   void disc_centre_m(int side, double out[3]) const;
 

@@ -37,6 +37,18 @@ struct Rig {
   void positions(int16_t out[MegaModel::kJoints]) { hal.joints_read(out, MegaModel::kJoints); }
 };
 
+// Pushes of one size and one timing, so a test knows when each one holds (the sign stays drawn).
+MegaParams fixed_pushes(double first_s, double ramp_s, double hold_s, double gap_s, double force_n) {
+  MegaParams p;
+  p.pushes.enabled = true;
+  p.pushes.first_s = first_s;
+  p.pushes.ramp_s = ramp_s;
+  p.pushes.hold_min_s = p.pushes.hold_max_s = hold_s;
+  p.pushes.gap_min_s = p.pushes.gap_max_s = gap_s;
+  p.pushes.force_min_n = p.pushes.force_max_n = force_n;
+  return p;
+}
+
 void mean_accel(Rig& r, int samples, double out[3]) {
   out[0] = out[1] = out[2] = 0.0;
   for (int i = 0; i < samples; ++i) {
@@ -225,14 +237,7 @@ TEST_CASE("the discs stay side by side under the feet while the robot stands") {
 }
 
 TEST_CASE("a push tilts the hanging robot away from it while it lasts, and it hangs level again after") {
-  MegaParams p;
-  p.pushes.enabled = true;
-  p.pushes.first_s = 0.2;
-  p.pushes.ramp_s = 0.3;
-  p.pushes.hold_min_s = p.pushes.hold_max_s = 2.0;
-  p.pushes.gap_min_s = p.pushes.gap_max_s = 100.0;  // one push in this test
-  p.pushes.force_min_n = p.pushes.force_max_n = 3.0;
-  MegaModel m(p, 1);
+  MegaModel m(fixed_pushes(0.2, 0.3, 2.0, 100.0, 3.0), 1);  // one push in this test
   const double level = m.pitch_rad();
   double push = 0.0;
   for (int i = 0; i < 2400; ++i) {  // to the end of the hold
@@ -248,4 +253,35 @@ TEST_CASE("a push tilts the hanging robot away from it while it lasts, and it ha
   for (int i = 0; i < 3000; ++i) m.step();
   CHECK(m.push_n() == 0.0);
   CHECK(std::abs(m.pitch_rad() - level) < 1.5 * std::numbers::pi / 180.0);
+}
+
+TEST_CASE("a push follows the body's heading: after the body has turned on its support it still pitches, not rolls") {
+  MegaModel m(fixed_pushes(2.0, 0.5, 3.0, 2.0, 2.0), 7);  // pushes start at 2, 8, 14 s
+  // For 11 s one hip at a time, 20 steps, out and back, while the first pushes last: uneven moves
+  // under a push turn the body about the ball joint.
+  int hips[2] = {0, 0};
+  auto run_to = [&](double t_s) {
+    while (m.time_s() < t_s) {
+      if (m.time_s() < 11.0 && m.step_count() % 70 == 0) {
+        const uint64_t move = m.step_count() / 70;
+        hips[move % 2] += (move / 2) % 8 < 4 ? 20 : -20;
+      }
+      m.set_coil_state(0, 2 * hips[0], true);
+      m.set_coil_state(3, 2 * hips[1], true);
+      m.step();
+    }
+  };
+  run_to(13.5);  // still since 11 s, between pushes
+  const double turned = m.yaw_rad();
+  INFO("yaw " << turned * 180.0 / std::numbers::pi << " deg");
+  REQUIRE(std::abs(turned) > 0.5 * std::numbers::pi / 180.0);
+  REQUIRE(m.push_n() == 0.0);
+  const double level_roll = m.roll_rad(), level_pitch = m.pitch_rad();
+  run_to(16.5);  // into the third push's hold
+  REQUIRE(std::abs(m.push_n()) == Approx(2.0));
+  INFO("pitch " << (m.pitch_rad() - level_pitch) * 180.0 / std::numbers::pi << " roll "
+                << (m.roll_rad() - level_roll) * 180.0 / std::numbers::pi << " deg");
+  CHECK(std::abs(m.pitch_rad() - level_pitch) > 4.0 * std::numbers::pi / 180.0);
+  // Along world x, the push would roll it by about pitch * sin(yaw).
+  CHECK(std::abs(m.roll_rad() - level_roll) < 0.03 * std::numbers::pi / 180.0);
 }
