@@ -29,6 +29,7 @@ const ConfigFields<MegaBalanceConfig>& task_fields() {
           .integer("up_axis", &C::up_axis, 0, 2)
           .integer("episode_steps", &C::episode_steps, 1)
           .boolean("terminate_on_fall", &C::terminate_on_fall)
+          .boolean("observe_joints", &C::observe_joints)
           .boolean("reset_pose", &C::reset_pose);
   return fields;
 }
@@ -42,7 +43,9 @@ MegaBalanceConfig mega_balance_config_from_json(const nlohmann::json& j, MegaBal
 nlohmann::json to_json(const MegaBalanceConfig& c) { return task_fields().to_json(c); }
 
 MegaBalanceTask::MegaBalanceTask(Robot& robot, const MegaBalanceConfig& config)
-    : robot_(robot), config_(config), spec_{"mega-balance", 6, 2 * kMegaJoints} {
+    : robot_(robot),
+      config_(config),
+      spec_{"mega-balance", config.observe_joints ? 6 + kMegaJoints : 6, 2 * kMegaJoints} {
   const auto& caps = robot_.capabilities();
   if (caps.robot != proto::RobotKind::Mega || caps.joint_count != kMegaJoints) {
     throw std::invalid_argument(std::string("task mega-balance needs the Mega biped (6 stepper joints); ") +
@@ -56,10 +59,18 @@ std::pair<int, int> MegaBalanceTask::action_to_joint(int action, int step_size) 
 }
 
 std::vector<float> MegaBalanceTask::observe(const RobotSample& s) const {
-  std::vector<float> obs(6);
+  std::vector<float> obs(static_cast<size_t>(spec_.obs_dim));
   for (size_t i = 0; i < 3; ++i) {
     obs[i] = static_cast<float>(s.accel_g[i]);
     obs[i + 3] = static_cast<float>(-s.accel_g[i]);
+  }
+  if (config_.observe_joints) {
+    const auto& joints = robot_.capabilities().joints;
+    for (size_t j = 0; j < kMegaJoints && j < s.positions.size(); ++j) {
+      const double mid = 0.5 * (joints[j].min + joints[j].max);
+      const double half = 0.5 * (joints[j].max - joints[j].min);
+      obs[6 + j] = half > 0 ? static_cast<float>((s.positions[j] - mid) / half) : 0.0f;
+    }
   }
   return obs;
 }

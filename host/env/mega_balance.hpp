@@ -1,10 +1,11 @@
 #pragma once
 // Task `mega-balance`: seed 002's learning problem on the Mega biped. The state is the accelerometer
-// reading and its negation (x, y, z, -x, -y, -z) in g; the 12 actions turn one of the six steppers 10
-// steps one way or the other; the reward punishes a tilt beyond a threshold (the suspended robot cannot
-// really fall, so a large tilt stands for a fall), pays a little for staying in range, and charges a
-// little for standing still, so that leaning on the suspension does not pay, and for undoing the last
-// move (the same joint straight back), which is standing still in two steps.
+// reading and its negation (x, y, z, -x, -y, -z) in g (and, with observe_joints, the joints); the 12
+// actions turn one of the six steppers 10 steps one way or the other; the reward punishes a tilt
+// beyond a threshold (the suspended robot cannot really fall, so a large tilt stands for a fall),
+// pays a little for staying in range, and charges a little for standing still, so that leaning on
+// the suspension does not pay, and for undoing the last move (the same joint straight back), which
+// is standing still in two steps.
 //
 // Every action takes at least action_ms of the world's time, as the real robot's loop does: a move
 // a joint limit refuses used to answer at once, and with pushes a DQN learned to stop the emulated
@@ -28,7 +29,10 @@ struct MegaBalanceConfig {
   // the move and the time are done): a 10-step move at the firmware's rate takes 62 ms, and a move a
   // joint limit refuses takes as long, so standing still does not stop the world's clock.
   int action_ms = 70;
-  double tilt_threshold_deg = 12.0;   // tilt beyond this counts as a fall
+  // Tilt beyond this counts as a fall. The seed gives no number. 6: the pushes the hips can hold
+  // (sim/mega/README.md) tip a body that does not lean against them past it, up to about 9 degrees;
+  // at 12 only pushes the hips cannot hold did, and a blind policy fell as often as one that leans.
+  double tilt_threshold_deg = 6.0;
   double reward_fall = -1.0;          // "maximum negative reward"
   double reward_in_range = 0.1;       // "small positive reward" for keeping the tilt in range
   double reward_still = -0.05;        // "small negative reward" when the robot did not move
@@ -37,6 +41,10 @@ struct MegaBalanceConfig {
   int up_axis = 0;                    // accelerometer axis that points up when level (seed Table I: x)
   int episode_steps = 200;            // steps per episode (the seed's "epoch")
   bool terminate_on_fall = false;     // the seed's robot hangs and carries on after a "fall"
+  // Adds the six joints' positions (the board's step counts, scaled by each joint's limits from the
+  // capabilities to -1..1) to the state. Off: the seed's state is the accelerometer alone, and a
+  // policy that cannot see a joint at its limit keeps pushing it there.
+  bool observe_joints = false;
   // reset() drives every joint back to the power-on pose (0). Off by default: the seed's robot
   // hangs and carries on from epoch to epoch, so drifting into a tilt is what it must learn to avoid
   // (with a reset every 200 steps, random actions alone rarely reach the threshold).

@@ -47,7 +47,7 @@ ActorFactory mega_baseline(const std::string& name, const EnvSpec& spec, uint64_
     for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
     throw ConfigError("--baseline " + name + " is not a known baseline (known: " + known + ")");
   }
-  if (spec.action_count != 2 * kJoints || spec.obs_dim != 6) {
+  if (spec.action_count != 2 * kJoints || spec.obs_dim < 6) {
     throw ConfigError("--baseline " + name + " drives the Mega's 12 actions; task " + spec.name + " has " +
                       std::to_string(spec.action_count) + " actions");
   }

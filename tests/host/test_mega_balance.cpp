@@ -75,6 +75,24 @@ TEST_CASE("the observation is the accelerometer and its negation, in g") {
   for (int j = 0; j < 6; ++j) CHECK(robot.commands[1].targets[j] == 0);
 }
 
+TEST_CASE("with observe_joints the state adds each joint's position, scaled by its limits to -1..1") {
+  ScriptedMega robot;
+  for (int j = 0; j < 6; ++j) robot.caps_.joints[j] = {proto::JointKind::StepperSteps, -200, 400};
+  RobotSample s = tilted(0);
+  s.positions = {-200, 400, 100, 250, 0, -50};
+  robot.script = {s};
+  MegaBalanceConfig cfg;
+  cfg.observe_joints = true;
+  MegaBalanceTask task(robot, cfg);
+  REQUIRE(task.spec().obs_dim == 12);
+  const auto obs = task.reset();
+  REQUIRE(obs.size() == 12);
+  CHECK(obs[0] == Approx(1.0f));
+  const float expected[6] = {-1.0f, 1.0f, 0.0f, 0.5f, -1.0f / 3.0f, -0.5f};
+  for (int j = 0; j < 6; ++j) CHECK(obs[6 + j] == Approx(expected[j]));
+  CHECK(MegaBalanceTask(robot, {}).spec().obs_dim == 6);  // the seed's state: the accelerometer alone
+}
+
 TEST_CASE("each of the twelve actions turns exactly one stepper ten steps one way") {
   for (int a = 0; a < 12; ++a) {
     ScriptedMega robot;
