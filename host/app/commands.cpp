@@ -366,6 +366,12 @@ int run_eval(const EvalArgs& args) {
   int64_t falls = 0;
   int episodes = 0;
   nlohmann::json distances = nlohmann::json::array();
+  // In-process, the Mega's ground truth tells a policy that keeps the body level from one whose
+  // accelerometer "falls" are the legs' jerks.
+  EmulatorAccess* const mega_truth = brat ? nullptr : conn.in_process;
+  const double threshold_deg = task_config.mega_balance.tilt_threshold_deg;
+  int64_t truth_over = 0;
+  double truth_tilt_sum = 0.0;
   for (; episodes < args.episodes && !stop_requested().load(); ++episodes) {
     std::vector<float> obs = env.reset();
     double ret = 0.0;
@@ -375,6 +381,11 @@ int run_eval(const EvalArgs& args) {
       total_reward += r.reward;
       ++steps;
       falls += r.fell ? 1 : 0;
+      if (mega_truth) {
+        const double tilt = mega_truth_tilt_deg(*mega_truth);
+        truth_tilt_sum += tilt;
+        truth_over += tilt > threshold_deg ? 1 : 0;
+      }
       obs = r.obs;
       if (r.terminated || r.truncated || stop_requested().load()) break;
     }
@@ -392,6 +403,10 @@ int run_eval(const EvalArgs& args) {
                                  {"robot", conn.robot->describe()}};
   if (args.baseline) result["baseline"] = *args.baseline;
   if (brat) result["distance_m"] = distances;
+  if (mega_truth && steps > 0) {
+    result["truth"] = {{"tilt_over_threshold_steps", truth_over},
+                       {"mean_tilt_deg", truth_tilt_sum / static_cast<double>(steps)}};
+  }
   std::printf("%s\n", result.dump().c_str());
   return kExitOk;
 }

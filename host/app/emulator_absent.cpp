@@ -49,6 +49,12 @@ std::unique_ptr<Transport> make_inprocess_transport(const std::string& robot, ui
   return nullptr;
 }
 
+double mega_truth_tilt_deg(EmulatorAccess& emulator) {
+  (void)emulator;
+  require_emulator("the emulated Mega's ground truth");
+  return 0.0;
+}
+
 WalkTruth EmulatorWalkOracle::truth() {
   require_emulator("brat-walk's ground truth from the in-process emulator", kGivePortOrWorkstation);
   return {};

@@ -15,4 +15,9 @@ constexpr const char* kGivePortOrWorkstation =
 // it (the Pi build); <instead>". Returns at once in a build with the emulator.
 void require_emulator(const std::string& request, const std::string& instead = kRunOnWorkstation);
 
+class EmulatorAccess;
+// Ground truth from the emulated Mega: the body's tilt from the world vertical, in degrees (what the
+// accelerometer estimates, without the legs' jerks). Only reachable with an in-process emulator.
+double mega_truth_tilt_deg(EmulatorAccess& emulator);
+
 }  // namespace gaitlab::host

@@ -29,6 +29,7 @@ const ConfigFields<MegaBalanceConfig>& task_fields() {
           .integer("up_axis", &C::up_axis, 0, 2)
           .integer("episode_steps", &C::episode_steps, 1)
           .boolean("terminate_on_fall", &C::terminate_on_fall)
+          .integer("get_up_after_falls", &C::get_up_after_falls, 0)
           .boolean("observe_joints", &C::observe_joints)
           .boolean("reset_pose", &C::reset_pose);
   return fields;
@@ -82,6 +83,7 @@ std::vector<float> MegaBalanceTask::reset() {
   last_ = command_that_runs(robot_, cmd);
   last_action_ = -1;
   steps_ = 0;
+  falls_in_a_row_ = 0;
   return observe(last_);
 }
 
@@ -95,7 +97,7 @@ StepResult MegaBalanceTask::step(int action) {
   cmd.duration_ms = static_cast<uint16_t>(config_.action_ms);
   cmd.count = kMegaJoints;
   cmd.targets[joint] = static_cast<int16_t>(delta);
-  const RobotSample now = command_that_runs(robot_, cmd);
+  RobotSample now = command_that_runs(robot_, cmd);
 
   double accel_change = 0.0;
   for (size_t i = 0; i < 3; ++i) accel_change = std::max(accel_change, std::abs(now.accel_g[i] - last_.accel_g[i]));
@@ -114,6 +116,15 @@ StepResult MegaBalanceTask::step(int action) {
     r.reward = config_.reward_undo;
   } else {
     r.reward = config_.reward_in_range;
+  }
+  falls_in_a_row_ = r.fell ? falls_in_a_row_ + 1 : 0;
+  if (config_.get_up_after_falls > 0 && falls_in_a_row_ >= config_.get_up_after_falls) {
+    proto::JointCommand home{};
+    home.mode = proto::CommandMode::AbsoluteSteps;
+    home.count = kMegaJoints;
+    now = command_that_runs(robot_, home);
+    falls_in_a_row_ = 0;
+    last_action_ = -1;
   }
   ++steps_;
   r.terminated = r.fell && config_.terminate_on_fall;

@@ -41,6 +41,10 @@ struct MegaBalanceConfig {
   int up_axis = 0;                    // accelerometer axis that points up when level (seed Table I: x)
   int episode_steps = 200;            // steps per episode (the seed's "epoch")
   bool terminate_on_fall = false;     // the seed's robot hangs and carries on after a "fall"
+  // After this many falls in a row the robot gets up: every joint drives home (0 = never). A knee
+  // or an ankle at its limit can press a foot on its disc and hold the body past the threshold,
+  // and a policy that has not learnt the long way back would stay there for the rest of the run.
+  int get_up_after_falls = 0;
   // Adds the six joints' positions (the board's step counts, scaled by each joint's limits from the
   // capabilities to -1..1) to the state. Off: the seed's state is the accelerometer alone, and a
   // policy that cannot see a joint at its limit keeps pushing it there.
@@ -75,6 +79,7 @@ class MegaBalanceTask : public Env {
   RobotSample last_;
   int last_action_ = -1;
   int steps_ = 0;
+  int falls_in_a_row_ = 0;
 };
 
 }  // namespace gaitlab::host

@@ -132,6 +132,31 @@ TEST_CASE("a tilt beyond the threshold earns the maximum negative reward and cou
   CHECK(still.reward == cfg.reward_still);
 }
 
+TEST_CASE("after get_up_after_falls falls in a row the robot drives every joint home, and the state is read there") {
+  ScriptedMega robot;
+  MegaBalanceConfig cfg;
+  cfg.get_up_after_falls = 2;
+  RobotSample home = tilted(1);
+  home.accel_g = {0.99, 0.0, 0.02};
+  // reset; fall, in range, fall, fall -> home; fall
+  robot.script = {tilted(0), tilted(13), tilted(2), tilted(13), tilted(14), home, tilted(13)};
+  MegaBalanceTask task(robot, cfg);
+  task.reset();
+  CHECK(task.step(0).fell);
+  CHECK_FALSE(task.step(1).fell);  // in range: the count starts again
+  CHECK(task.step(2).fell);
+  REQUIRE(robot.commands.size() == 4);
+  const auto second = task.step(3);
+  CHECK(second.fell);
+  CHECK(second.reward == cfg.reward_fall);  // the fall is still paid for
+  REQUIRE(robot.commands.size() == 6);
+  CHECK(robot.commands[5].mode == proto::CommandMode::AbsoluteSteps);
+  for (int j = 0; j < 6; ++j) CHECK(robot.commands[5].targets[j] == 0);
+  CHECK(second.obs[2] == Approx(0.02f));  // the state after getting up
+  CHECK(task.step(4).fell);  // one fall after getting up: no second homing yet
+  CHECK(robot.commands.size() == 7);
+}
+
 TEST_CASE("undoing the last move earns reward_undo, another joint or the same way does not") {
   ScriptedMega robot;
   MegaBalanceConfig cfg;

@@ -277,16 +277,23 @@ TEST_CASE("budgets, ports, config sizes and resume targets that cannot work exit
   fs::remove_all(dir);
 }
 
+namespace {
+
+// `hostd eval --baseline NAME` for one episode of world `seed`; its JSON.
+nlohmann::json eval_baseline(const std::string& baseline, const std::string& seed, const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {bin("hostd"), "eval", "--baseline", baseline, "--episodes", "1", "--seed", seed};
+  args.insert(args.end(), extra.begin(), extra.end());
+  ChildProcess p(args);
+  const auto code = p.wait_exit(60s);
+  INFO(p.err());
+  REQUIRE(code == 0);
+  return nlohmann::json::parse(p.out());
+}
+
+}  // namespace
+
 TEST_CASE("hostd eval --baseline scores a blind gait alike over the pty and in-process, and --pushes changes its world") {
-  auto eval = [](std::vector<std::string> extra) {
-    std::vector<std::string> args = {bin("hostd"), "eval", "--baseline", "gait-hips", "--episodes", "1", "--seed", "3"};
-    args.insert(args.end(), extra.begin(), extra.end());
-    ChildProcess p(args);
-    const auto code = p.wait_exit(60s);
-    INFO(p.err());
-    REQUIRE(code == 0);
-    return nlohmann::json::parse(p.out());
-  };
+  auto eval = [](const std::vector<std::string>& extra) { return eval_baseline("gait-hips", "3", extra); };
   const nlohmann::json pty = eval({});
   const nlohmann::json in_process = eval({"--in-process"});
   CHECK(pty.at("baseline") == "gait-hips");
@@ -297,6 +304,21 @@ TEST_CASE("hostd eval --baseline scores a blind gait alike over the pty and in-p
   // The pushes tip the blind gait past the tilt threshold: it falls where it stood before.
   CHECK(pty.at("falls") == 0);
   CHECK(pushed.at("falls").get<int>() > 0);
+}
+
+TEST_CASE("under pushes the lean baseline keeps the body level where a blind gait does not, by the emulator's ground truth") {
+  auto eval = [](const std::string& baseline, const std::vector<std::string>& extra) {
+    return eval_baseline(baseline, "101", extra);
+  };
+  const nlohmann::json lean = eval("lean", {"--in-process", "--pushes"});
+  const nlohmann::json blind = eval("gait-hips", {"--in-process", "--pushes"});
+  INFO(lean.dump() << "\n" << blind.dump());
+  const auto over = [](const nlohmann::json& j) { return j.at("truth").at("tilt_over_threshold_steps").get<int>(); };
+  CHECK(over(lean) * 5 < over(blind));
+  CHECK(lean.at("truth").at("mean_tilt_deg").get<double>() < blind.at("truth").at("mean_tilt_deg").get<double>());
+  CHECK(lean.at("mean_reward").get<double>() > blind.at("mean_reward").get<double>());
+  // Over the pty there is no ground truth to report.
+  CHECK_FALSE(eval("lean", {}).contains("truth"));
 }
 
 TEST_CASE("every learner trains on the walker in-process, leaves a policy and a checkpoint, and hostd eval replays it") {
