@@ -17,6 +17,7 @@
 #include "host/app/commands.hpp"
 #include "host/app/train_config.hpp"
 #include "host/config/config_error.hpp"
+#include "host/learn/baselines.hpp"
 #include "host/link/robot.hpp"
 #include "host/run/run_context.hpp"
 
@@ -123,7 +124,7 @@ int main(int argc, char** argv) {
   CLI::App* eval_cmd = app.add_subcommand("eval", "Replay a policy.json (or a baseline) on a robot, greedily");
   CLI::Option* policy_opt = eval_cmd->add_option("--policy", eval.policy, "policy.json written by hostd train");
   eval_cmd->add_option("--baseline", eval.baseline,
-                       "Instead of a policy (the Mega): random, alternate-0..5, gait-hips, gait-knees, gait-ankles, lean")
+                       "Instead of a policy (the Mega): " + joined(mega_baseline_names()))
       ->excludes(policy_opt);
   eval_cmd->add_option("--port", eval.connect.port, "Serial device or tcp://host:port; omit to emulate");
   eval_cmd->add_flag("--emulate", eval.emulate, "Evaluate on the emulator (the default without --port)");

@@ -43,9 +43,7 @@ const std::vector<std::string>& mega_baseline_names() {
 ActorFactory mega_baseline(const std::string& name, const EnvSpec& spec, uint64_t seed) {
   const auto& names = mega_baseline_names();
   if (std::find(names.begin(), names.end(), name) == names.end()) {
-    std::string known;
-    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
-    throw ConfigError("--baseline " + name + " is not a known baseline (known: " + known + ")");
+    throw ConfigError("--baseline " + name + " is not a known baseline (known: " + joined(names) + ")");
   }
   if (spec.action_count != 2 * kJoints || spec.obs_dim < 6) {
     throw ConfigError("--baseline " + name + " drives the Mega's 12 actions; task " + spec.name + " has " +
