@@ -111,7 +111,7 @@ int main(int argc, char** argv) {
   train_cmd->add_option("--run-dir", train.runs_root, "Where runs/<id>/ go")->capture_default_str();
   train_cmd->add_option("--config", train.config_file, "JSON config: {preset, task, dqn}");
   train_cmd->add_option("--preset", train.preset,
-                        "Learner preset (dqn: seed002, modern; neat: seed004, xor; ars: walker; ddpg: walker, cleanrl)");
+                        "Learner preset (dqn: seed002, modern, walker, pushes; neat: seed004, xor; ars: walker; ddpg: walker, cleanrl)");
   train_cmd->add_option("--resume", train.resume,
                         "Continue the run in this directory from its checkpoint (with its own config; budgets may change)");
   train_cmd->add_flag("--quiet", train.quiet, "No progress output");

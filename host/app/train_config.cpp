@@ -51,6 +51,7 @@ TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>&
   if (j.contains("ars")) c.ars = ars_config_from_json(j["ars"], c.ars);
   if (j.contains("ddpg")) c.ddpg = ddpg_config_from_json(j["ddpg"], c.ddpg);
   if (j.contains("robot")) c.robot = j["robot"].get<std::string>();
+  if (task == "mega-balance") c.mega_balance = mega_balance_preset(c.preset);
   if (j.contains("task")) {
     if (task == "mega-balance") {
       c.mega_balance = mega_balance_config_from_json(j["task"], c.mega_balance);

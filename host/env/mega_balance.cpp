@@ -31,11 +31,22 @@ const ConfigFields<MegaBalanceConfig>& task_fields() {
           .boolean("terminate_on_fall", &C::terminate_on_fall)
           .integer("get_up_after_falls", &C::get_up_after_falls, 0)
           .boolean("observe_joints", &C::observe_joints)
+          .boolean("observe_action", &C::observe_action)
           .boolean("reset_pose", &C::reset_pose);
   return fields;
 }
 
 }  // namespace
+
+MegaBalanceConfig mega_balance_preset(const std::string& preset) {
+  MegaBalanceConfig c;
+  if (preset == "pushes") {
+    c.observe_joints = true;
+    c.observe_action = true;
+    c.get_up_after_falls = 20;
+  }
+  return c;
+}
 
 MegaBalanceConfig mega_balance_config_from_json(const nlohmann::json& j, MegaBalanceConfig base) {
   return task_fields().apply(j, base);
@@ -46,7 +57,8 @@ nlohmann::json to_json(const MegaBalanceConfig& c) { return task_fields().to_jso
 MegaBalanceTask::MegaBalanceTask(Robot& robot, const MegaBalanceConfig& config)
     : robot_(robot),
       config_(config),
-      spec_{"mega-balance", config.observe_joints ? 6 + kMegaJoints : 6, 2 * kMegaJoints} {
+      spec_{"mega-balance", 6 + (config.observe_joints ? kMegaJoints : 0) + (config.observe_action ? 2 * kMegaJoints : 0),
+            2 * kMegaJoints} {
   const auto& caps = robot_.capabilities();
   if (caps.robot != proto::RobotKind::Mega || caps.joint_count != kMegaJoints) {
     throw std::invalid_argument(std::string("task mega-balance needs the Mega biped (6 stepper joints); ") +
@@ -72,6 +84,9 @@ std::vector<float> MegaBalanceTask::observe(const RobotSample& s) const {
       const double half = 0.5 * (joints[j].max - joints[j].min);
       obs[6 + j] = half > 0 ? static_cast<float>((s.positions[j] - mid) / half) : 0.0f;
     }
+  }
+  if (config_.observe_action && last_action_ >= 0) {
+    obs[(config_.observe_joints ? 6 + kMegaJoints : 6) + static_cast<size_t>(last_action_)] = 1.0f;
   }
   return obs;
 }

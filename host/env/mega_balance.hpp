@@ -1,6 +1,7 @@
 #pragma once
 // Task `mega-balance`: seed 002's learning problem on the Mega biped. The state is the accelerometer
-// reading and its negation (x, y, z, -x, -y, -z) in g (and, with observe_joints, the joints); the 12
+// reading and its negation (x, y, z, -x, -y, -z) in g (and, with observe_joints and observe_action,
+// the joints and the last action); the 12
 // actions turn one of the six steppers 10 steps one way or the other; the reward punishes a tilt
 // beyond a threshold (the suspended robot cannot really fall, so a large tilt stands for a fall),
 // pays a little for staying in range, and charges a little for standing still, so that leaning on
@@ -49,11 +50,21 @@ struct MegaBalanceConfig {
   // capabilities to -1..1) to the state. Off: the seed's state is the accelerometer alone, and a
   // policy that cannot see a joint at its limit keeps pushing it there.
   bool observe_joints = false;
+  // Adds the last action, one-hot over the 12 (all zero after a reset or a get-up). The undo cost
+  // depends on it: without it the same state earns +0.1 or -0.05 depending on a move the policy
+  // cannot see, and the reward is not a function of the state and the action.
+  bool observe_action = false;
   // reset() drives every joint back to the power-on pose (0). Off by default: the seed's robot
   // hangs and carries on from epoch to epoch, so drifting into a tilt is what it must learn to avoid
   // (with a reset every 200 steps, random actions alone rarely reach the threshold).
   bool reset_pose = false;
 };
+
+// The task settings a preset starts from: the defaults (seed 002's state), except for the preset
+// "pushes", which adds the joints and the last action to the state and gets up after 20 falls in a
+// row, so that a policy can see where its legs are and what it just did, and a knee pinned at its
+// limit does not end the run (README "Figures").
+MegaBalanceConfig mega_balance_preset(const std::string& preset);
 
 // Throws ConfigError naming the key and the value for an unknown key or an out-of-range value.
 MegaBalanceConfig mega_balance_config_from_json(const nlohmann::json& j, MegaBalanceConfig base = {});

@@ -53,7 +53,27 @@ DqnConfig dqn_preset(const std::string& name) {
     c.target_update_every = 1000;
     return c;
   }
-  throw ConfigError("dqn.preset: \"" + name + "\" is not a known preset (known: seed002, modern, walker)");
+  if (name == "pushes") {
+    // The pushed Mega (hostd --pushes; with the task settings of mega_balance_preset): leaning
+    // against a push takes several like hip moves in a row before the tilt answers, and the seed's
+    // near-greedy softmax with one-step targets rarely found that (README "Figures"). Exploration
+    // holds a random move for up to 10 steps, the targets sum 5 rewards, and a Polyak-averaged
+    // target network with a wider net and a smaller step keeps the noisy pushed returns from
+    // throwing the policy about.
+    DqnConfig c;
+    c.hidden = {64, 64};
+    c.learning_rate = 5e-4;
+    c.exploration = "epsilon_greedy";
+    c.epsilon_start = 1.0;
+    c.epsilon_end = 0.05;
+    c.epsilon_decay_steps = 10000;
+    c.epsilon_repeat_max = 10;
+    c.target_update_every = 1;
+    c.tau = 0.01;
+    c.n_step = 5;
+    return c;
+  }
+  throw ConfigError("dqn.preset: \"" + name + "\" is not a known preset (known: seed002, modern, walker, pushes)");
 }
 
 namespace {
@@ -73,12 +93,14 @@ const ConfigFields<DqnConfig>& dqn_fields() {
           .number("epsilon_start", &DqnConfig::epsilon_start, unit_closed, "is not in [0, 1]")
           .number("epsilon_end", &DqnConfig::epsilon_end, unit_closed, "is not in [0, 1]")
           .integer("epsilon_decay_steps", &DqnConfig::epsilon_decay_steps, 0)
+          .integer("epsilon_repeat_max", &DqnConfig::epsilon_repeat_max, 1, 1000)
           .integer("batch_size", &DqnConfig::batch_size, 1, config_limit::kMaxBatchSize)
           .integer("buffer_size", &DqnConfig::buffer_size, 1, config_limit::kMaxBufferSize)
           .integer("learning_starts", &DqnConfig::learning_starts, 0)
           .integer("train_every", &DqnConfig::train_every, 1)
           .integer("target_update_every", &DqnConfig::target_update_every, 1)
           .number("tau", &DqnConfig::tau, unit_open_left, "is not in (0, 1]")
+          .integer("n_step", &DqnConfig::n_step, 1, 100)
           .number("huber_delta", &DqnConfig::huber_delta, positive, "is not > 0")
           .number("max_grad_norm", &DqnConfig::max_grad_norm, non_negative, "is not >= 0")
           .integer("reward_window", &DqnConfig::reward_window, 1, config_limit::kMaxRewardWindow)
@@ -161,7 +183,15 @@ double Dqn::epsilon() const {
 int Dqn::act(const std::vector<float>& obs) {
   const Eigen::MatrixXf& q = q_of(obs);
   if (config_.exploration == "epsilon_greedy") {
-    if (uniform01(rng_) < epsilon()) return static_cast<int>(uniform_index(rng_, action_count_));
+    if (hold_left_ > 0) {
+      --hold_left_;
+      return held_action_;
+    }
+    if (uniform01(rng_) < epsilon()) {
+      held_action_ = static_cast<int>(uniform_index(rng_, action_count_));
+      hold_left_ = draw_hold_steps() - 1;
+      return held_action_;
+    }
     return argmax_column(q, 0);
   }
   // softmax(Q*T): subtracting max Q first keeps exp() finite at T in the thousands.
@@ -179,12 +209,24 @@ int Dqn::act(const std::vector<float>& obs) {
   return best;  // u landed on the rounding residue
 }
 
+int Dqn::draw_hold_steps() {
+  if (config_.epsilon_repeat_max <= 1) return 1;
+  double total = 0.0;
+  for (int n = 1; n <= config_.epsilon_repeat_max; ++n) total += 1.0 / (static_cast<double>(n) * n);
+  double u = uniform01(rng_) * total;
+  for (int n = 1; n < config_.epsilon_repeat_max; ++n) {
+    u -= 1.0 / (static_cast<double>(n) * n);
+    if (u < 0.0) return n;
+  }
+  return config_.epsilon_repeat_max;
+}
+
 float Dqn::update_once() {
   replay_.sample(rng_, batch_);
-  const auto gamma = static_cast<float>(config_.gamma);
+  const auto gamma = static_cast<float>(std::pow(config_.gamma, config_.n_step));
   const Eigen::Index n = batch_.size();
 
-  // TD target from the target network: r + gamma * max_a' Q_target(s', a') unless terminated.
+  // TD target from the target network: r + gamma^n * max_a' Q_target(s', a') unless terminated.
   const Eigen::MatrixXf& q_next = target_.forward(batch_.next_obs, target_ws_);
   for (Eigen::Index b = 0; b < n; ++b) {
     td_diff_(b) = -(batch_.rewards(b) + gamma * (1.0f - batch_.dones(b)) * q_next.col(b).maxCoeff());
@@ -218,11 +260,22 @@ void Dqn::sync_target() {
 }
 
 std::optional<float> Dqn::observe(const std::vector<float>& obs, int action, double reward,
-                                  const std::vector<float>& next_obs, bool terminated) {
+                                  const std::vector<float>& next_obs, bool terminated, bool truncated) {
   if (action < 0 || action >= action_count_) {
     throw ConfigError("dqn: action " + std::to_string(action) + " is not in [0, " + std::to_string(action_count_) + ")");
   }
-  replay_.add(obs, action, static_cast<float>(reward), next_obs, terminated);
+  if (config_.n_step == 1) {
+    replay_.add(obs, action, static_cast<float>(reward), next_obs, terminated);
+  } else {
+    pending_.push_back({obs, action, reward});
+    if (terminated) {
+      while (!pending_.empty()) store_oldest_pending(next_obs, true);
+    } else if (truncated) {
+      pending_.clear();
+    } else if (static_cast<int>(pending_.size()) == config_.n_step) {
+      store_oldest_pending(next_obs, false);
+    }
+  }
   ++steps_;
   std::optional<float> loss;
   if (steps_ > config_.learning_starts) {
@@ -230,6 +283,17 @@ std::optional<float> Dqn::observe(const std::vector<float>& obs, int action, dou
     if (steps_ % config_.target_update_every == 0) sync_target();
   }
   return loss;
+}
+
+void Dqn::store_oldest_pending(const std::vector<float>& next_obs, bool terminated) {
+  double sum = 0.0;
+  double discount = 1.0;
+  for (const Pending& p : pending_) {
+    sum += discount * p.reward;
+    discount *= config_.gamma;
+  }
+  replay_.add(pending_.front().obs, pending_.front().action, static_cast<float>(sum), next_obs, terminated);
+  pending_.erase(pending_.begin());
 }
 
 nlohmann::json Dqn::checkpoint() const {
@@ -244,6 +308,8 @@ nlohmann::json Dqn::checkpoint() const {
           {"rng", rng_state(rng_)},
           {"steps", steps_},
           {"updates", updates_},
+          {"held_action", held_action_},
+          {"hold_left", hold_left_},
           {"replay", replay_.to_json()}};
 }
 
@@ -261,6 +327,8 @@ void Dqn::restore(const nlohmann::json& state) {
     rng_restore(rng_, state.at("rng").get<std::string>());
     steps_ = state.at("steps").get<int64_t>();
     updates_ = state.at("updates").get<int64_t>();
+    held_action_ = state.value("held_action", 0);
+    hold_left_ = state.value("hold_left", 0);
     replay_.restore(state.at("replay"));
   } catch (const nlohmann::json::exception& e) {
     throw ConfigError(std::string("checkpoint: malformed dqn state: ") + e.what());
@@ -349,7 +417,7 @@ void train_dqn(Env& env, const DqnConfig& config, uint64_t seed, TrainContext& c
           window_next = (window_next + 1) % window.size();
         }
 
-        if (const auto loss = agent.observe(obs, action, result.reward, result.obs, result.terminated)) {
+        if (const auto loss = agent.observe(obs, action, result.reward, result.obs, result.terminated, result.truncated)) {
           loss_sum += *loss;
           ++loss_count;
         }

@@ -31,20 +31,28 @@ struct DqnConfig {
   double epsilon_start = 1.0;           // epsilon_greedy: epsilon at step 0
   double epsilon_end = 0.05;            // epsilon_greedy: epsilon after the decay
   int epsilon_decay_steps = 10000;      // epsilon_greedy: steps of the linear decay
+  // epsilon_greedy: a random action is held for n steps, P(n) ~ 1/n^2 up to this (1 = one step).
+  // Dabney et al.'s ez-greedy: where a lasting effect needs several like moves in a row (the Mega's
+  // hips leaning against a push), one-step dithering rarely finds it.
+  int epsilon_repeat_max = 1;
   int batch_size = 100;                 // transitions per gradient step (ours)
   int buffer_size = 100000;             // replay capacity in transitions (ours)
   int learning_starts = 100;            // steps stored before the first update (ours)
   int train_every = 1;                  // env steps per gradient step
   int target_update_every = 1;          // env steps between hard target syncs (1 = no separate target net)
   double tau = 1.0;                     // target sync mix: 1 = hard copy, <1 = Polyak average
+  // Each stored transition sums this many rewards and bootstraps from the state that many steps on
+  // (gamma^n). The Mega's fall comes several moves after the ones that could have prevented it; with
+  // n = 1 that news travels back one update at a time.
+  int n_step = 1;
   double huber_delta = 1.0;             // Smooth L1 switch point (1 = PyTorch smooth_l1_loss)
   double max_grad_norm = 0.0;           // clip the global gradient norm; 0 = no clipping
   int reward_window = 1000;             // reward-window score = mean of the last N rewards (seed 002: 1000)
   int checkpoint_every_episodes = 10;   // episodes between checkpoints (and one at the end)
 };
 
-// "seed002" (the paper's setup), "modern" or "walker" (modern, sized for the discretised walker);
-// anything else throws ConfigError listing them.
+// "seed002" (the paper's setup), "modern", "walker" (modern, sized for the discretised walker) or
+// "pushes" (the pushed Mega); anything else throws ConfigError listing them.
 DqnConfig dqn_preset(const std::string& name);
 // Overrides fields of base from j (keys as in to_json). Unknown keys and bad values throw
 // ConfigError naming "dqn.<key>" and the value.
@@ -63,9 +71,11 @@ class Dqn {
   std::vector<float> q_values(const std::vector<float>& obs) const;
 
   // Stores the transition and trains per config; returns the TD loss of the update made, if any.
-  // `terminated` (not truncated) stops bootstrapping from next_obs.
+  // `terminated` (not truncated) stops bootstrapping from next_obs. With n_step > 1 a transition is
+  // stored once its n rewards are in; at a termination the pending ones are stored with the rewards
+  // to the end, and at a truncation they are dropped (the state n steps on never comes).
   std::optional<float> observe(const std::vector<float>& obs, int action, double reward,
-                               const std::vector<float>& next_obs, bool terminated);
+                               const std::vector<float>& next_obs, bool terminated, bool truncated = false);
 
   // One gradient step on a sampled batch; returns its Smooth L1 TD loss. Precondition: buffer not empty.
   float update_once();
@@ -108,7 +118,19 @@ class Dqn {
   std::vector<double> probs_;
   int64_t steps_ = 0;
   int64_t updates_ = 0;
+  int held_action_ = 0;  // ez-greedy: the random action being held
+  int hold_left_ = 0;    // ez-greedy: steps it is still held
 
+  // n-step: the steps whose n rewards are not all in yet, oldest first.
+  struct Pending {
+    std::vector<float> obs;
+    int action;
+    double reward;
+  };
+  std::vector<Pending> pending_;
+
+  int draw_hold_steps();
+  void store_oldest_pending(const std::vector<float>& next_obs, bool terminated);
   const Eigen::MatrixXf& q_of(const std::vector<float>& obs) const;
 };
 

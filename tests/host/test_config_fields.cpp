@@ -69,7 +69,7 @@ TEST_CASE("every learner's and task's config is written by its table exactly as 
       ++compared;
     }
   }
-  CHECK(compared == 11);
+  CHECK(compared == 12);
 }
 
 TEST_CASE("an older run's config section reads back through the table to the same JSON") {

@@ -93,6 +93,40 @@ TEST_CASE("with observe_joints the state adds each joint's position, scaled by i
   CHECK(MegaBalanceTask(robot, {}).spec().obs_dim == 6);  // the seed's state: the accelerometer alone
 }
 
+TEST_CASE("with observe_action the state adds the last action, one-hot, cleared by a reset") {
+  ScriptedMega robot;
+  robot.script = {tilted(0), tilted(1), tilted(2), tilted(0)};
+  MegaBalanceConfig cfg;
+  cfg.observe_action = true;
+  MegaBalanceTask task(robot, cfg);
+  REQUIRE(task.spec().obs_dim == 18);
+  auto one_hot = [](const std::vector<float>& obs) {
+    std::vector<float> tail(obs.begin() + 6, obs.end());
+    return tail;
+  };
+  std::vector<float> expected(12, 0.0f);
+  CHECK(one_hot(task.reset()) == expected);
+  expected[7] = 1.0f;
+  CHECK(one_hot(task.step(7).obs) == expected);
+  expected[7] = 0.0f;
+  expected[2] = 1.0f;
+  CHECK(one_hot(task.step(2).obs) == expected);
+  CHECK(one_hot(task.reset()) == std::vector<float>(12, 0.0f));
+  cfg.observe_joints = true;
+  CHECK(MegaBalanceTask(robot, cfg).spec().obs_dim == 24);  // accelerometer, joints, then the action
+}
+
+TEST_CASE("the pushes preset's task sees the joints and the last action and gets up after 20 falls") {
+  const MegaBalanceConfig pushes = mega_balance_preset("pushes");
+  CHECK(pushes.observe_joints);
+  CHECK(pushes.observe_action);
+  CHECK(pushes.get_up_after_falls == 20);
+  const MegaBalanceConfig seed = mega_balance_preset("seed002");
+  CHECK_FALSE(seed.observe_joints);
+  CHECK_FALSE(seed.observe_action);
+  CHECK(seed.get_up_after_falls == 0);
+}
+
 TEST_CASE("each of the twelve actions turns exactly one stepper ten steps one way") {
   for (int a = 0; a < 12; ++a) {
     ScriptedMega robot;

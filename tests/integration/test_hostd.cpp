@@ -321,6 +321,29 @@ TEST_CASE("under pushes the lean baseline keeps the body level where a blind gai
   CHECK_FALSE(eval("lean", {}).contains("truth"));
 }
 
+TEST_CASE("a run with the pushes preset keeps its task keys, and hostd eval replays its policy on that task") {
+  const fs::path root = fresh_dir("gaitlab-it", "pushes");
+  ChildProcess train({bin("hostd"), "train", "--robot", "mega", "--learner", "dqn", "--in-process", "--pushes",
+                      "--preset", "pushes", "--steps", "400", "--quiet", "--run-dir", root.string()});
+  REQUIRE(train.wait_exit(120s) == 0);
+  INFO(train.err());
+  const auto dir = run_dir_in(root);
+  REQUIRE(dir);
+  const auto config = nlohmann::json::parse(std::ifstream(*dir / "config.json"));
+  CHECK(config.at("preset") == "pushes");
+  CHECK(config.at("task").at("observe_action") == true);
+  CHECK(config.at("task").at("observe_joints") == true);
+  CHECK(config.at("task").at("get_up_after_falls") == 20);
+  CHECK(config.at("dqn").at("n_step") == 5);
+  // The accelerometer and its negation, six joints, twelve one-hot actions.
+  CHECK(nlohmann::json::parse(std::ifstream(*dir / "policy.json")).at("obs_dim") == 24);
+  ChildProcess eval({bin("hostd"), "eval", "--policy", (*dir / "policy.json").string(), "--in-process", "--pushes",
+                     "--episodes", "1"});
+  REQUIRE(eval.wait_exit(60s) == 0);
+  INFO(eval.err());
+  CHECK(nlohmann::json::parse(eval.out()).at("steps") == 200);
+}
+
 TEST_CASE("every learner trains on the walker in-process, leaves a policy and a checkpoint, and hostd eval replays it") {
   const fs::path root = fresh_dir("gaitlab-it", "walker");
   const std::vector<std::vector<std::string>> runs = {

@@ -335,6 +335,60 @@ TEST_CASE("softmax exploration with a large temperature is nearly greedy", "[dqn
   CHECK(seen.size() == 12);
 }
 
+TEST_CASE("ez-greedy exploration holds a random action for several steps", "[dqn]") {
+  DqnConfig c = dqn_preset("modern");
+  c.epsilon_start = c.epsilon_end = 1.0;  // every step explores
+  const std::vector<float> obs{1.0f, 0.0f, 0.1f, -1.0f, 0.0f, -0.1f};
+  auto changes = [&](int repeat_max) {
+    c.epsilon_repeat_max = repeat_max;
+    Dqn agent(c, 6, 12, 21);
+    int changed = 0;
+    int last = agent.act(obs);
+    for (int i = 0; i < 1200; ++i) {
+      const int a = agent.act(obs);
+      changed += a != last;
+      last = a;
+    }
+    return changed;
+  };
+  const int one_step = changes(1);
+  const int held = changes(10);
+  CHECK(one_step > 1000);  // 11 of 12 draws differ from the last
+  // P(n) ~ 1/n^2 up to 10 holds a draw for about 1.9 steps on average.
+  CHECK(held < one_step * 2 / 3);
+  CHECK(held > one_step / 4);
+}
+
+TEST_CASE("n-step transitions sum the discounted rewards; a termination flushes them, a truncation drops them",
+          "[dqn]") {
+  DqnConfig c = dqn_preset("seed002");
+  c.n_step = 3;
+  c.gamma = 0.5;
+  c.learning_starts = 1000;  // store only, no updates
+  Dqn agent(c, 2, 2, 5);
+  const std::vector<float> obs{1.0f, 0.0f};
+  agent.observe(obs, 0, 1.0, obs, false);
+  agent.observe(obs, 1, 2.0, obs, false);
+  CHECK(agent.replay().size() == 0);  // two of the three rewards are in
+  agent.observe(obs, 1, 4.0, obs, false);
+  REQUIRE(agent.replay().size() == 1);
+  CHECK(agent.replay().action_at(0) == 0);
+  CHECK(agent.replay().reward_at(0) == Approx(1.0 + 0.5 * 2.0 + 0.25 * 4.0));
+  agent.observe(obs, 0, 8.0, obs, true);  // terminates: the three pending are stored, to the end
+  REQUIRE(agent.replay().size() == 4);
+  CHECK(agent.replay().reward_at(1) == Approx(2.0 + 0.5 * 4.0 + 0.25 * 8.0));
+  CHECK(agent.replay().reward_at(2) == Approx(4.0 + 0.5 * 8.0));
+  CHECK(agent.replay().reward_at(3) == Approx(8.0));
+  agent.observe(obs, 0, 1.0, obs, false);
+  agent.observe(obs, 0, 1.0, obs, false, true);  // truncated: the state three steps on never comes
+  agent.observe(obs, 1, 1.0, obs, false);
+  agent.observe(obs, 1, 1.0, obs, false);
+  CHECK(agent.replay().size() == 4);
+  agent.observe(obs, 1, 1.0, obs, false);
+  CHECK(agent.replay().size() == 5);  // only transitions of the new episode
+  CHECK(agent.replay().action_at(4) == 1);
+}
+
 TEST_CASE("dqn presets differ as documented and unknown presets are named", "[dqn][config]") {
   const DqnConfig seed = dqn_preset("seed002");
   CHECK(seed.hidden == std::vector<int>{24, 18, 14});
@@ -348,6 +402,12 @@ TEST_CASE("dqn presets differ as documented and unknown presets are named", "[dq
   CHECK(modern.epsilon_end == 0.05);
   CHECK(modern.buffer_size == 100000);
   CHECK(modern.target_update_every == 500);
+  const DqnConfig pushes = dqn_preset("pushes");
+  CHECK(pushes.n_step == 5);
+  CHECK(pushes.epsilon_repeat_max == 10);
+  CHECK(pushes.tau == 0.01);
+  CHECK(seed.n_step == 1);
+  CHECK(seed.epsilon_repeat_max == 1);
   CHECK_THROWS_WITH(dqn_preset("rainbow"),
                     Catch::Contains("rainbow") && Catch::Contains("seed002") && Catch::Contains("modern"));
 }
