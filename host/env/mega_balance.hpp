@@ -1,12 +1,11 @@
 #pragma once
 // Task `mega-balance`: seed 002's learning problem on the Mega biped. The state is the accelerometer
 // reading and its negation (x, y, z, -x, -y, -z) in g (and, with observe_joints and observe_action,
-// the joints and the last action); the 12
-// actions turn one of the six steppers 10 steps one way or the other; the reward punishes a tilt
-// beyond a threshold (the suspended robot cannot really fall, so a large tilt stands for a fall),
-// pays a little for staying in range, and charges a little for standing still, so that leaning on
-// the suspension does not pay, and for undoing the last move (the same joint straight back), which
-// is standing still in two steps.
+// the joints and the last action); the 12 actions turn one of the six steppers 10 steps one way or
+// the other; the reward punishes a tilt beyond a threshold (the suspended robot cannot really fall,
+// so a large tilt stands for a fall), pays a little for staying in range, and charges a little for
+// standing still, so that leaning on the suspension does not pay, and for undoing the last move (the
+// same joint straight back), which is standing still in two steps.
 //
 // Every action takes at least action_ms of the world's time, as the real robot's loop does: a move
 // a joint limit refuses used to answer at once, and with pushes a DQN learned to stop the emulated
