@@ -95,6 +95,8 @@ elseif(NOT GAITLAB_AVR)
   find_package(Threads REQUIRED)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+  # sim/box2d_walker: Debian's libbox2d-dev ships a CMake config (target box2d::box2d).
+  find_package(box2d 2.4 REQUIRED CONFIG)
 
   add_subdirectory(firmware/pi)
   add_subdirectory(sim)
