@@ -126,7 +126,9 @@ int64_t NumpyPcg64::integers(int64_t lo, int64_t hi) {
   }
   const uint64_t rng = static_cast<uint64_t>(hi - 1) - static_cast<uint64_t>(lo);  // closed range
   if (rng == 0) return lo;
-  if (rng >= 0xffffffffULL) {
+  // numpy draws a whole 32-bit word for this range, since Lemire's rng + 1 would overflow.
+  if (rng == 0xffffffffULL) return lo + static_cast<int64_t>(next_uint32());
+  if (rng > 0xffffffffULL) {
     throw std::invalid_argument("NumpyPcg64::integers: range " + std::to_string(rng) +
                                 " needs numpy's 64-bit path, which is not implemented");
   }

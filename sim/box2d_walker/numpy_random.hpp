@@ -44,7 +44,7 @@ class NumpyPcg64 {
   // lo + (hi - lo) * random(), as numpy's Generator.uniform.
   double uniform(double lo, double hi);
   // Generator.integers(lo, hi) for the default int64 dtype, [lo, hi): Lemire's method on 32-bit
-  // draws when the range fits 32 bits (the only case the walker needs; others are rejected).
+  // draws when the range fits 32 bits (the walker needs only that; wider ranges are rejected).
   int64_t integers(int64_t lo, int64_t hi);
 
   NumpyUint128 state() const { return state_; }

@@ -31,6 +31,17 @@ int main() {
     for (size_t k = 0; k < 4; ++k) sums[k] += run.hull_x[k];
   }
   std::printf("  %d/5 survived, mean x %.3f %.3f %.3f %.3f\n", survived, sums[0] / 5, sums[1] / 5, sums[2] / 5, sums[3] / 5);
+  std::printf("  the same gait at other amplitudes (how much stronger 2.4.1 needs it):\n");
+  for (double amplitude : {0.21, 0.22, 0.25}) {
+    int held = 0;
+    double x300 = 0;
+    for (uint64_t seed = 1000; seed <= 1004; ++seed) {
+      const SineGaitRun run = sine_gait_run(seed, amplitude);
+      held += run.survived ? 1 : 0;
+      x300 += run.hull_x[3];
+    }
+    std::printf("    amplitude %.2f: %d/5 survived, mean x at 300 %.3f\n", amplitude, held, x300 / 5);
+  }
 
   std::printf("\nGymnasium heuristic, seeds 1-20 (reference 36.6 +- 111.9 return, 18/20 falls):\n");
   std::vector<double> returns;

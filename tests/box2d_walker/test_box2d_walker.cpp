@@ -4,6 +4,7 @@
 // differently, the test pins what 2.4.1 does and says by how much it differs (README.md).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <thread>

@@ -54,8 +54,17 @@ TEST_CASE("uniform(lo, hi) is lo + (hi - lo) * random()", "[numpy_random]") {
   CHECK(a.uniform(2.0, 3.0) == 2.0 + 1.0 * b.random());
 }
 
+TEST_CASE("integers over a full 32-bit range takes one buffered word", "[numpy_random]") {
+  NumpyPcg64 reference(5);
+  const uint64_t word = reference.next_uint64();
+  NumpyPcg64 rng(5);
+  CHECK(rng.integers(10, 10 + (int64_t{1} << 32)) == 10 + static_cast<int64_t>(word & 0xffffffffu));
+  CHECK(rng.integers(0, int64_t{1} << 32) == static_cast<int64_t>(word >> 32));
+}
+
 TEST_CASE("integers rejects an empty range, naming both bounds", "[numpy_random]") {
   NumpyPcg64 rng(0);
+  CHECK_THROWS_WITH(rng.integers(0, int64_t{1} << 40), Catch::Contains("range 1099511627775"));
   CHECK_THROWS_WITH(rng.integers(5, 5), Catch::Contains("5 >= high 5"));
   CHECK(rng.integers(7, 8) == 7);
 }
