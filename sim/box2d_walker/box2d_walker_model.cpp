@@ -44,6 +44,26 @@ class LidarCallback : public b2RayCastCallback {
   float fraction_ = 1.0f;
 };
 
+// Box2D fills its table of contact functions (b2Contact::s_registers) on the first contact any
+// world makes, without a lock, so two models meeting their first contact on two threads would
+// race on it. Two overlapping circles stepped once fill it; a function-local static runs that
+// exactly once, thread-safely, before any model steps.
+void fill_contact_table_once() {
+  static const bool filled = [] {
+    b2World world(kGravity);
+    b2CircleShape circle;
+    circle.m_radius = 1.0f;
+    for (int k = 0; k < 2; ++k) {
+      b2BodyDef def;
+      def.type = b2_dynamicBody;
+      world.CreateBody(&def)->CreateFixture(&circle, 1.0f);
+    }
+    world.Step(0.01f, 1, 1);
+    return true;
+  }();
+  (void)filled;
+}
+
 }  // namespace
 
 // The reference's ContactDetector: any contact of the hull is game over; a lower leg's ground flag
@@ -92,6 +112,7 @@ void Box2dWalkerModel::require_reset(const char* what) const {
 std::array<float, 24> Box2dWalkerModel::reset(uint64_t seed) {
   // A fresh world, as on a freshly made env: reusing one would carry the broad-phase proxy ids and
   // the previous step's dt ratio into the next episode (see README.md).
+  fill_contact_table_once();
   box2d_.reset();
   box2d_ = std::make_unique<Box2d>(seed);
   box2d_->listener = std::make_unique<ContactDetector>(*this);

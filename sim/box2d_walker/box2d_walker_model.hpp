@@ -5,9 +5,11 @@
 // (numpy_random.hpp). The interface mirrors sim/walker's WalkerModel so one can replace the other.
 // Differences from the reference (Box2D 2.3 vs 2.4, fresh world per reset, ...): README.md here.
 //
-// Threads: each model owns its b2World and contact listener; Box2D keeps no global mutable state,
-// so separate models may step on separate threads with the serial results. One model must not be
-// used by two threads at once.
+// Threads: each model owns its b2World and contact listener, so separate models may step on
+// separate threads with the serial results (tested). Box2D's process-wide state is its contact
+// function table, filled once through a thread-safe static before any model steps (the .cpp says
+// why), and its GJK/TOI statistics counters, which threads bump concurrently but nothing reads.
+// One model must not be used by two threads at once.
 #include <array>
 #include <cstdint>
 #include <memory>
