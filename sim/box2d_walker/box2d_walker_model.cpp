@@ -293,6 +293,16 @@ Box2dWalkerStepResult Box2dWalkerModel::step(const std::array<double, 4>& action
     joint->SetMaxMotorTorque(static_cast<float>(kMotorsTorque * clip_unit(std::abs(action[j]))));
   }
 
+  // Box2D 2.3 decides each limit's state once, at the start of the step, from the angle alone:
+  // a limit binds only once the joint is at or past its stop, so a joint may overshoot within a
+  // step and the position pass pulls it back. 2.4's limits are speculative (they brake a joint
+  // before it reaches the stop), which holds a loaded leg differently. Enabling 2.4's limit only
+  // while 2.3's would be active gives 2.3's activation; once enabled, the 2.4 formulas match 2.3's
+  // at-limit velocity and position constraints.
+  for (b2RevoluteJoint* joint : box2d.joints) {
+    const float angle = joint->GetJointAngle();
+    joint->EnableLimit(angle <= joint->GetLowerLimit() || angle >= joint->GetUpperLimit());
+  }
   box2d.world->Step(static_cast<float>(1.0 / kFps), kVelocityIterations, kPositionIterations);
 
   const b2Vec2 pos = box2d.hull->GetPosition();

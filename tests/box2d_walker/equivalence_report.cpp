@@ -12,6 +12,8 @@ using namespace gaitlab::test;
 int main() {
   std::printf("zero action, step of the hull's first ground contact (reference 117-122):\n ");
   for (uint64_t seed = 1; seed <= 5; ++seed) std::printf(" seed %llu: %d", static_cast<unsigned long long>(seed), zero_action_fall_step(seed));
+  std::printf("\n\nhold-pose PD controller, step of the fall (reference 128-130 on seeds 1-5):\n ");
+  for (uint64_t seed = 1; seed <= 5; ++seed) std::printf(" seed %llu: %d", static_cast<unsigned long long>(seed), hold_pose_fall_step(seed));
   std::printf("\n\nfirst observation (reference: joint speeds ~0, both contacts 1):\n");
   for (uint64_t seed = 1; seed <= 5; ++seed) {
     Box2dWalkerModel model;
@@ -31,7 +33,16 @@ int main() {
     for (size_t k = 0; k < 4; ++k) sums[k] += run.hull_x[k];
   }
   std::printf("  %d/5 survived, mean x %.3f %.3f %.3f %.3f\n", survived, sums[0] / 5, sums[1] / 5, sums[2] / 5, sums[3] / 5);
-  std::printf("  the same gait at other amplitudes (how much stronger 2.4.1 needs it):\n");
+  int shifted = 0;
+  double shifted_x100 = 0;
+  for (uint64_t seed = 1000; seed <= 1004; ++seed) {
+    const SineGaitRun run = sine_gait_run(seed, 0.2, 1);
+    shifted += run.survived ? 1 : 0;
+    shifted_x100 += run.hull_x[1];
+  }
+  std::printf("  the same gait one step later in phase (t from 1): %d/5 survived, mean x at 100 %.3f\n", shifted,
+              shifted_x100 / 5);
+  std::printf("  the same gait at other amplitudes:\n");
   for (double amplitude : {0.21, 0.22, 0.25}) {
     int held = 0;
     double x300 = 0;

@@ -110,12 +110,12 @@ TEST_CASE("the reward is the change of shaping less 0.028 per unit of |action|",
 }
 
 TEST_CASE("with zero action the hull touches the ground at about step 120, as in Gymnasium", "[box2d_walker]") {
-  // Reference: steps 117-122 over task seeds 1-5. Measured on 2.4.1: 121 119 116 117 119.
+  // Reference: steps 117-122 over task seeds 1-5. Measured here: 122 121 118 118 122.
   for (uint64_t seed = 1; seed <= 5; ++seed) {
     const int fall = zero_action_fall_step(seed);
     INFO("seed " << seed << ": hull contact at step " << fall);
-    CHECK(fall >= 112);
-    CHECK(fall <= 127);
+    CHECK(fall >= 115);
+    CHECK(fall <= 125);
   }
   Box2dWalkerModel model;
   model.reset(1);
@@ -127,33 +127,47 @@ TEST_CASE("with zero action the hull touches the ground at about step 120, as in
 }
 
 TEST_CASE("the 0.2 sine gait starts as Gymnasium's does for its first 50 steps", "[box2d_walker]") {
-  // Reference: mean hull x 4.679 at step 50 (seeds 1000-1004). Measured on 2.4.1: 4.604.
+  // Reference: mean hull x 4.679 at step 50 (seeds 1000-1004). Measured here: 4.638.
   double sum = 0;
   for (uint64_t seed = 1000; seed <= 1004; ++seed) sum += sine_gait_run(seed).hull_x[0];
-  CHECK(sum / 5 == Approx(4.679).margin(0.12));
+  CHECK(sum / 5 == Approx(4.679).margin(0.06));
 }
 
-TEST_CASE("on Box2D 2.4.1 the sine gait needs amplitude 0.22 to hold up, where Gymnasium's holds at 0.2", "[box2d_walker]") {
+TEST_CASE("the sine gait holds up from amplitude 0.21, where Gymnasium's holds at 0.2", "[box2d_walker]") {
   // Known difference (README.md): Gymnasium 5/5 survive 300 steps at 0.2 with mean hull x 4.679 /
-  // 5.292 / 6.073 / 6.149 at steps 50/100/200/300. On 2.4.1 all five collapse at 0.2 and 0.21, and
-  // at 0.22 all five survive and reach about the reference's distance.
-  int survived_02 = 0;
-  int survived_022 = 0;
-  double x300_022 = 0;
+  // 5.292 / 6.073 / 6.149 at steps 50/100/200/300. Here all five tip backwards at 0.2, and at 0.21
+  // all five survive and reach about the reference's distance: the gait sits on a knife edge.
+  int survived_020 = 0;
+  int survived_021 = 0;
+  double x300_021 = 0;
   for (uint64_t seed = 1000; seed <= 1004; ++seed) {
-    survived_02 += sine_gait_run(seed).survived ? 1 : 0;
-    const SineGaitRun stronger = sine_gait_run(seed, 0.22);
-    survived_022 += stronger.survived ? 1 : 0;
-    x300_022 += stronger.hull_x[3];
+    survived_020 += sine_gait_run(seed).survived ? 1 : 0;
+    const SineGaitRun stronger = sine_gait_run(seed, 0.21);
+    survived_021 += stronger.survived ? 1 : 0;
+    x300_021 += stronger.hull_x[3];
   }
-  CHECK(survived_02 <= 1);
-  CHECK(survived_022 == 5);
-  CHECK(x300_022 / 5 == Approx(6.149).margin(0.5));
+  CHECK(survived_020 <= 1);
+  CHECK(survived_021 == 5);
+  CHECK(x300_021 / 5 == Approx(6.149).margin(0.5));
 }
 
-TEST_CASE("Gymnasium's heuristic walks some seeds to the end and falls on many others", "[box2d_walker]") {
-  // Reference over task seeds 1-20: return 36.6 +- 111.9, 18/20 falls. Measured on 2.4.1:
-  // 107.1 +- 188.3, 11/20 falls, and the 9 others cross the whole terrain (return ~315).
+TEST_CASE("holding the pose with the PD controller falls a little after step 128, as in Gymnasium", "[box2d_walker]") {
+  // Reference: falls at steps 128-130 on all five seeds. Measured here: 140 135 (stands) 145 136.
+  int falls = 0;
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    const int fall = hold_pose_fall_step(seed);
+    INFO("seed " << seed << ": fell at step " << fall);
+    if (fall == 0) continue;
+    ++falls;
+    CHECK(fall >= 125);
+    CHECK(fall <= 150);
+  }
+  CHECK(falls >= 4);
+}
+
+TEST_CASE("Gymnasium's heuristic falls on most seeds and walks a few to the end, as on the reference", "[box2d_walker]") {
+  // Reference over task seeds 1-20: return 36.6 +- 111.9, 18/20 falls. Measured here:
+  // -39.0 +- 118.6, 18/20 falls (at steps 140-179), and the 2 others cross the whole terrain.
   int falls = 0;
   double best = -1e9;
   std::vector<double> returns;
@@ -165,10 +179,10 @@ TEST_CASE("Gymnasium's heuristic walks some seeds to the end and falls on many o
   }
   const double mean = std::accumulate(returns.begin(), returns.end(), 0.0) / 20;
   INFO("falls " << falls << "/20, mean return " << mean);
-  CHECK(falls >= 8);
+  CHECK(falls >= 15);
   CHECK(falls <= 19);
-  CHECK(mean > 0.0);
-  CHECK(mean < 150.0);
+  CHECK(mean > 36.6 - 111.9);
+  CHECK(mean < 36.6 + 111.9);
   CHECK(best > 300.0);
 }
 

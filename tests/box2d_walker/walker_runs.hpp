@@ -1,6 +1,7 @@
 #pragma once
 // The runs the equivalence tests and the report (equivalence_report.cpp) measure, written once so
 // the two cannot drift: each mirrors a script run on Gymnasium 1.4.0 / Box2D 2.3.10.
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -43,18 +44,46 @@ struct SineGaitRun {
   std::array<double, 4> hull_x{};  // after 50, 100, 200 and 300 steps
 };
 
-inline SineGaitRun sine_gait_run(uint64_t seed, double amplitude = 0.2) {
+// first_t shifts the phase: the reference's runs start at t = 0.
+inline SineGaitRun sine_gait_run(uint64_t seed, double amplitude = 0.2, int first_t = 0) {
   constexpr int kMarks[4] = {50, 100, 200, 300};
   Box2dWalkerModel model;
   model.reset(seed);
   SineGaitRun run;
   size_t mark = 0;
   for (int t = 0; t < 300; ++t) {
-    if (model.step(sine_gait_action(t, amplitude)).terminated) return run;
+    if (model.step(sine_gait_action(first_t + t, amplitude)).terminated) return run;
     if (mark < 4 && t + 1 == kMarks[mark]) run.hull_x[mark++] = model.hull_x();
   }
   run.survived = true;
   return run;
+}
+
+// The PD "hold the pose" controller of tests/walker, as run on the reference: hips to 0 and
+// levelling the hull, knees to -0.1 (observation 0.9) damping the bounce; halved and clipped.
+inline std::array<double, 4> hold_pose_action(const std::array<float, 24>& s) {
+  std::array<double, 4> a{};
+  for (size_t side = 0; side < 2; ++side) {
+    const size_t b = 4 + 5 * side;
+    const double hip = 2.0 * (0.0 - s[b]) - 0.25 * s[b + 1] + 3.0 * s[0] + 3.0 * s[1];
+    const double knee = 4.0 * (0.9 - s[b + 2]) - 0.25 * s[b + 3] - 15.0 * s[3];
+    a[2 * side] = std::clamp(0.5 * hip, -1.0, 1.0);
+    a[2 * side + 1] = std::clamp(0.5 * knee, -1.0, 1.0);
+  }
+  return a;
+}
+
+// Hold-pose from reset: the 1-based step at which the episode ends (0: still standing after
+// max_steps).
+inline int hold_pose_fall_step(uint64_t seed, int max_steps = 200) {
+  Box2dWalkerModel model;
+  std::array<float, 24> s = model.reset(seed);
+  for (int step = 1; step <= max_steps; ++step) {
+    const sim::Box2dWalkerStepResult r = model.step(hold_pose_action(s));
+    if (r.terminated) return step;
+    s = r.obs;
+  }
+  return 0;
 }
 
 struct EpisodeResult {
