@@ -10,6 +10,7 @@ else()
   set(_gaitlab_app_emulator_libs)
 endif()
 add_library(gaitlab_app STATIC backend.cpp commands.cpp connect.cpp emulator_process.cpp train_config.cpp compare.cpp
+  compare_plot.cpp
   brat_backends.cpp ${_gaitlab_app_emulator_sources})
 # gaitlab_secret_file: brat-node's reader of the shared secret file, so both sides read it alike.
 target_link_libraries(gaitlab_app PUBLIC gaitlab_config gaitlab_link gaitlab_learn gaitlab_env gaitlab_run

@@ -9,6 +9,7 @@
 
 #include "host/app/commands.hpp"
 #include "host/app/backend.hpp"
+#include "host/app/compare_plot.hpp"
 #include "host/app/tasks.hpp"
 #include "host/app/train_config.hpp"
 #include "host/config/config_error.hpp"
@@ -54,13 +55,13 @@ MeanStd mean_std(const std::vector<double>& xs) {
   return m;
 }
 
+}  // namespace
+
 std::string fixed(double x, int decimals) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, x);
   return buf;
 }
-
-}  // namespace
 
 std::string compare_markdown(const std::string& task, const std::vector<std::string>& learners,
                              const std::vector<RunOutcome>& runs, int64_t budget_steps, double threshold,
@@ -112,45 +113,6 @@ std::string compare_markdown(const std::string& task, const std::vector<std::str
   }
   return md.str();
 }
-
-namespace {
-
-// Training return against env steps, every seed of a learner in its colour.
-bool plot_compare(const fs::path& dir, const std::vector<std::string>& learners, const std::vector<RunOutcome>& runs,
-                  const std::string& task, double threshold, std::string* error) {
-  std::string plot = "set title " + gnuplot_quoted("hostd compare: " + task) + "\nset xlabel 'env steps'\nset ylabel 'training return'\n"
-                     "set grid\nset key bottom right\nset arrow from graph 0, first " + fixed(threshold, 1) +
-                     " to graph 1, first " + fixed(threshold, 1) + " nohead dt 2\nplot ";
-  std::vector<fs::path> tables;
-  for (size_t k = 0; k < learners.size(); ++k) {
-    const fs::path table = dir / ("compare-" + learners[k] + ".dat");
-    std::ofstream out(table);
-    for (const RunOutcome& r : runs) {
-      if (r.learner != learners[k]) continue;
-      const fs::path run_dir = dir / (r.learner + "-seed" + std::to_string(r.seed));
-      std::ifstream in(run_dir / "log.jsonl");
-      std::string line;
-      while (std::getline(in, line)) {
-        try {
-          const auto j = nlohmann::json::parse(line);
-          out << j.value("total_steps", 0LL) << ' ' << logged_return(j, 0.0) << '\n';
-        } catch (const nlohmann::json::exception&) {
-        }
-      }
-      out << "\n\n";  // a new block: gnuplot does not join one seed's last point to the next's first
-    }
-    tables.push_back(table);
-    plot += (k ? ", " : "") + gnuplot_quoted(table.string()) + " using 1:2 with lines lc " +
-            std::to_string(k + 1) + " title " + gnuplot_quoted(learners[k]);
-  }
-  plot += "\n";
-  const bool ok = render_gnuplot(dir / "compare.png", plot, error);
-  std::error_code ec;
-  for (const auto& t : tables) fs::remove(t, ec);
-  return ok;
-}
-
-}  // namespace
 
 int run_compare(const CompareArgs& args) {
   if (resolve_backend({"compare", args.task, "", std::nullopt, false, false}) != Backend::Simulated) {

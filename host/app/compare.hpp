@@ -30,6 +30,9 @@ struct RunOutcome {
 // them: rollouts, falls, total_steps, wall_s, charts/episodic_return — or an older log's episode_return).
 RunOutcome outcome_from_log(const std::vector<nlohmann::json>& log, double threshold);
 
+// x with `decimals` digits after the point, as compare.md and compare.png print numbers.
+std::string fixed(double x, int decimals);
+
 // compare.md: one row per learner (mean +- std over seeds of the final evaluation, seeds that
 // reached the threshold, mean episodes and wall time to it, falls per 100 episodes), then every run.
 std::string compare_markdown(const std::string& task, const std::vector<std::string>& learners,

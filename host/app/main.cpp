@@ -171,7 +171,7 @@ int main(int argc, char** argv) {
   CompareArgs compare;
   CLI::App* compare_cmd =
       app.add_subcommand("compare", "Train several learners x seeds on a simulated task; write compare.md and compare.png");
-  compare_cmd->add_option("--task", compare.task, "Simulated task")->check(CLI::IsMember({"walker"}))->capture_default_str();
+  compare_cmd->add_option("--task", compare.task, "Simulated task")->check(CLI::IsMember({"walker", "walker-ode"}))->capture_default_str();
   compare_cmd->add_option("--learners", compare.learners, "Comma-separated learners")
       ->delimiter(',')
       ->check(CLI::IsMember(kLearners))

@@ -11,8 +11,9 @@ EnvFactory simulated_task_factory(const std::string& task, const std::string& le
   if (!is_simulated_task(task)) {
     throw ConfigError("task " + task + " runs on a robot or its emulator, not in-process");
   }
-  if (learner == "dqn") return discretised_factory(walker_factory(), kWalkerDqnLevels);
-  return walker_factory();
+  const EnvFactory walker = task == "walker" ? walker_factory() : ode_walker_factory();
+  if (learner == "dqn") return discretised_factory(walker, kWalkerDqnLevels);
+  return walker;
 }
 
 void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx, int threads,
@@ -24,6 +25,17 @@ void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx
   if (config.learner == "dqn") train_dqn(*factory(seed), config.dqn, seed, ctx, resume_from);
 }
 
-nlohmann::json bench_simulated_steps(double seconds) { return bench_env_steps("walker-steps", walker_factory(), seconds); }
+nlohmann::json bench_simulated_steps(double seconds) {
+  // Gymnasium 1.4.0's BipedalWalker-v3 (pybox2d 2.3.10) with random actions ran 4 200-7 000 steps/s
+  // on one core of this machine (issue 12); there is no Gymnasium here to run beside it.
+  constexpr double kGymnasiumLow = 4200, kGymnasiumHigh = 7000;
+  nlohmann::json j = bench_env_steps("walker-steps", walker_factory(), seconds);
+  const double single = j.at("steps_per_s_single").get<double>();
+  j["task"] = "walker";
+  j["gymnasium_steps_per_s"] = {kGymnasiumLow, kGymnasiumHigh};
+  j["ratio_to_gymnasium"] = {single / kGymnasiumHigh, single / kGymnasiumLow};
+  j["thread_scaling"] = j.at("steps_per_s_all").get<double>() / single;
+  return j;
+}
 
 }  // namespace gaitlab::host

@@ -13,7 +13,7 @@ namespace gaitlab::host {
 // actions (discretised_env.hpp).
 constexpr int kWalkerDqnLevels = 3;
 
-inline bool is_simulated_task(const std::string& task) { return task == "walker"; }
+inline bool is_simulated_task(const std::string& task) { return is_walker_task(task); }
 
 // These need the emulator: in a hostd built without it (the Pi build, emulator_support.hpp) they
 // throw ConfigError naming the task.
@@ -27,7 +27,8 @@ EnvFactory simulated_task_factory(const std::string& task, const std::string& le
 void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx, int threads,
                      const nlohmann::json* resume_from = nullptr);
 
-// `hostd bench walker-steps`: the walker's raw simulation speed (bench_env_steps, host/learn/bench.hpp).
+// `hostd bench walker-steps`: the `walker` task's raw simulation speed (bench_env_steps,
+// host/learn/bench.hpp), beside Gymnasium's BipedalWalker-v3 measured on this machine.
 nlohmann::json bench_simulated_steps(double seconds);
 
 }  // namespace gaitlab::host

@@ -67,7 +67,7 @@ TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>&
 }  // namespace
 
 std::string default_preset(const std::string& learner, const std::string& task) {
-  if (learner == "dqn") return task == "walker" ? "walker" : "seed002";
+  if (learner == "dqn") return is_walker_task(task) ? "walker" : "seed002";
   if (learner == "neat") return "seed004";
   return "walker";
 }

@@ -18,7 +18,9 @@ namespace gaitlab::host {
 
 // Tasks and learners hostd knows, in the order --help lists them.
 inline const std::vector<std::string> kRobots = {"mega", "brat"};
-inline const std::vector<std::string> kTasks = {"mega-balance", "walker", "brat-walk"};
+inline const std::vector<std::string> kTasks = {"mega-balance", "walker", "walker-ode", "brat-walk"};
+// "walker": BipedalWalker-v3 on Box2D; "walker-ode": our gentler ODE model of it (host/env/walker_task.hpp).
+inline bool is_walker_task(const std::string& task) { return task == "walker" || task == "walker-ode"; }
 inline const std::vector<std::string> kLearners = {"dqn", "neat", "ars", "ddpg"};
 inline const std::vector<std::string> kBenchmarks = {"dqn-update", "walker-steps", "neat-xor", "ars-walker"};
 

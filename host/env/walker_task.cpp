@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "common/splitmix64.hpp"
 
@@ -10,36 +11,56 @@ namespace gaitlab::host {
 
 namespace {
 
-// Episode k of a task seeded s gets its own terrain seed; splitmix64 decorrelates neighbours.
-using gaitlab::splitmix64;
+template <class Model>
+constexpr const char* task_name() {
+  return std::is_same_v<Model, sim::Box2dWalkerModel> ? "walker" : "walker-ode";
+}
+
+// Models are neither copyable nor movable; returning a prvalue constructs the member in place.
+template <class Model>
+Model make_model(const WalkerTaskConfig& config) {
+  if constexpr (std::is_same_v<Model, sim::WalkerModel>) {
+    return Model(config.ode);
+  } else {
+    return Model();
+  }
+}
 
 }  // namespace
 
-WalkerTask::WalkerTask(uint64_t seed, const WalkerTaskConfig& config)
+template <class Model>
+PlanarWalkerTask<Model>::PlanarWalkerTask(uint64_t seed, const WalkerTaskConfig& config)
     : config_(config),
-      spec_{"walker", sim::WalkerModel::kObsDim, 0, sim::WalkerModel::kActionDim, 300.0},
-      model_(config.sim),
+      spec_{task_name<Model>(), Model::kObsDim, 0, Model::kActionDim, 300.0},
+      model_(make_model<Model>(config)),
       seed_(seed) {
-  if (config_.episode_steps < 1) throw std::invalid_argument("walker: episode_steps must be >= 1");
+  if (config_.episode_steps < 1) {
+    throw std::invalid_argument(std::string(task_name<Model>()) + ": episode_steps " +
+                                std::to_string(config_.episode_steps) + " is not >= 1");
+  }
 }
 
-std::vector<float> WalkerTask::reset() {
+template <class Model>
+std::vector<float> PlanarWalkerTask<Model>::reset() {
+  // Episode k of a task seeded s gets its own terrain seed; splitmix64 decorrelates neighbours.
   const auto obs = model_.reset(splitmix64(seed_ ^ splitmix64(episode_++)));
   steps_ = 0;
   running_ = true;
   return {obs.begin(), obs.end()};
 }
 
-StepResult WalkerTask::step(const std::vector<float>& action) {
+template <class Model>
+StepResult PlanarWalkerTask<Model>::step(const std::vector<float>& action) {
+  const std::string& name = spec_.name;
   if (action.size() != static_cast<size_t>(spec_.action_dim)) {
-    throw std::invalid_argument("walker: action has " + std::to_string(action.size()) + " components, not " +
+    throw std::invalid_argument(name + ": action has " + std::to_string(action.size()) + " components, not " +
                                 std::to_string(spec_.action_dim));
   }
-  if (!running_) throw std::logic_error("walker: step() before reset() or after the episode ended");
+  if (!running_) throw std::logic_error(name + ": step() before reset() or after the episode ended");
   std::array<float, 4> a{};
   for (size_t i = 0; i < a.size(); ++i) {
     if (!std::isfinite(action[i])) {
-      throw std::invalid_argument("walker: action component " + std::to_string(i) + " is not finite");
+      throw std::invalid_argument(name + ": action component " + std::to_string(i) + " is not finite");
     }
     a[i] = action[i];
   }
@@ -55,8 +76,15 @@ StepResult WalkerTask::step(const std::vector<float>& action) {
   return out;
 }
 
+template class PlanarWalkerTask<sim::Box2dWalkerModel>;
+template class PlanarWalkerTask<sim::WalkerModel>;
+
 EnvFactory walker_factory(const WalkerTaskConfig& config) {
   return [config](uint64_t seed) -> std::unique_ptr<Env> { return std::make_unique<WalkerTask>(seed, config); };
+}
+
+EnvFactory ode_walker_factory(const WalkerTaskConfig& config) {
+  return [config](uint64_t seed) -> std::unique_ptr<Env> { return std::make_unique<OdeWalkerTask>(seed, config); };
 }
 
 }  // namespace gaitlab::host

@@ -418,11 +418,13 @@ void RunDir::write_checkpoint_files(const nlohmann::json& state, const nlohmann:
   remove_blob_files_except(dir, sidecar);
 }
 
-std::vector<nlohmann::json> RunDir::read_log() const {
+std::vector<nlohmann::json> RunDir::read_log() const { return read_jsonl(log_path()); }
+
+std::vector<nlohmann::json> read_jsonl(const fs::path& path) {
   std::vector<nlohmann::json> lines;
   std::error_code ec;
-  if (!fs::is_regular_file(log_path(), ec)) return lines;  // a device (say /dev/full) never ends
-  std::ifstream in(log_path());
+  if (!fs::is_regular_file(path, ec)) return lines;  // a device (say /dev/full) never ends
+  std::ifstream in(path);
   std::string line;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
@@ -446,6 +448,7 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
                 std::string* error) {
   // gnuplot reads a plain table; the jsonl log stays the one source of truth.
   const fs::path table = png.string() + ".dat" + kTmp;
+  int points = 0;
   {
     std::ifstream in(log_jsonl);
     std::ofstream out(table);
@@ -455,6 +458,7 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
         const auto j = nlohmann::json::parse(line);
         out << j.value("episode", 0) << ' ' << j.value("reward_window", 0.0) << ' '
             << logged_return(j, 0.0) << '\n';
+        ++points;
       } catch (const nlohmann::json::exception&) {
       }
     }
@@ -464,6 +468,13 @@ bool plot_curve(const fs::path& log_jsonl, const fs::path& png, const std::strin
       fs::remove(table, ec);
       throw std::runtime_error("cannot write " + table.string() + " (is the disk full?)");
     }
+  }
+  if (points == 0) {
+    // gnuplot would fail on an empty table and the message would blame gnuplot.
+    std::error_code ec;
+    fs::remove(table, ec);
+    if (error) *error = "no episode finished yet, nothing to plot";
+    return false;
   }
   const std::string plot =
       "set title " + gnuplot_quoted(title) + "\n"
@@ -523,9 +534,10 @@ std::string gnuplot_quoted(const std::string& text) {
   return out + "'";
 }
 
-bool render_gnuplot(const fs::path& png, const std::string& commands, std::string* error) {
+bool render_gnuplot(const fs::path& png, const std::string& commands, std::string* error, int width, int height) {
   const fs::path tmp_png = png.string() + kTmp;
-  const std::string script = "set terminal pngcairo size 900,500 noenhanced\n"
+  const std::string script = "set terminal pngcairo size " + std::to_string(width) + "," + std::to_string(height) +
+                             " noenhanced\n"
                              "set output " + gnuplot_quoted(tmp_png.string()) + "\n" + commands;
   const fs::path script_path = png.string() + ".gp" + kTmp;
   std::error_code ec;

@@ -110,17 +110,22 @@ class RunDir {
   int64_t log_lines_ = 0;
 };
 
+// Every line of a log.jsonl (empty when the file is missing or not a regular file); a torn last
+// line, as a kill mid-append leaves, is skipped.
+std::vector<nlohmann::json> read_jsonl(const std::filesystem::path& path);
+
 // Plots reward_window and the episodic return against the episode index with gnuplot. Returns false (and
-// leaves no half-written png) when gnuplot is missing or fails; `error` then says why. Throws
-// std::runtime_error when the table gnuplot reads cannot be written.
+// leaves no half-written png) when no episode is logged yet or gnuplot is missing or fails; `error`
+// then says why. Throws std::runtime_error when the table gnuplot reads cannot be written.
 bool plot_curve(const std::filesystem::path& log_jsonl, const std::filesystem::path& png,
                 const std::string& title, std::string* error);
 
 // `text` as a gnuplot string literal, quotes included: a run's name or path may hold a quote.
 std::string gnuplot_quoted(const std::string& text);
 
-// Runs gnuplot on `commands` (everything after the terminal and output lines) into png, atomically:
-// false, with the reason in `error`, when gnuplot is missing or fails.
-bool render_gnuplot(const std::filesystem::path& png, const std::string& commands, std::string* error);
+// Runs gnuplot on `commands` (everything after the terminal and output lines) into a width x height
+// png, atomically: false, with the reason in `error`, when gnuplot is missing or fails.
+bool render_gnuplot(const std::filesystem::path& png, const std::string& commands, std::string* error,
+                    int width = 900, int height = 500);
 
 }  // namespace gaitlab::host

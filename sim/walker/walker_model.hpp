@@ -1,7 +1,9 @@
 #pragma once
-// A planar ODE model equivalent to Gymnasium's BipedalWalker-v3, normal terrain
-// (gymnasium/envs/box2d/bipedal_walker.py; constants in SPEC.md §6). Box2D world units are kept:
-// metres = pixels / kScale, gravity -10, x forward, y up; the model lives in the z = 0 plane.
+// A planar ODE model of Gymnasium's BipedalWalker-v3, normal terrain
+// (gymnasium/envs/box2d/bipedal_walker.py; constants in SPEC.md §6), and an easier one: task
+// `walker-ode` (README.md here has the measurements; `walker` is the Box2D port, sim/box2d_walker).
+// Box2D world units are kept: metres = pixels / kScale, gravity -10, x forward, y up; the model
+// lives in the z = 0 plane.
 //
 // Masses: Box2D gives a 2-D fixture mass = area * density. ODE bodies are 3-D, so each body gets
 // its Box2D mass and its Box2D planar moment of inertia set directly (dMassSetParameters); the

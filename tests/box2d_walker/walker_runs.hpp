@@ -1,7 +1,6 @@
 #pragma once
 // The runs the equivalence tests and the report (equivalence_report.cpp) measure, written once so
 // the two cannot drift: each mirrors a script run on Gymnasium 1.4.0 / Box2D 2.3.10.
-#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -12,6 +11,7 @@
 
 #include "sim/box2d_walker/box2d_walker_model.hpp"
 #include "tests/box2d_walker/gymnasium_heuristic.hpp"
+#include "tests/walker/hold_pose.hpp"
 
 namespace gaitlab::test {
 
@@ -57,20 +57,6 @@ inline SineGaitRun sine_gait_run(uint64_t seed, double amplitude = 0.2, int firs
   }
   run.survived = true;
   return run;
-}
-
-// The PD "hold the pose" controller of tests/walker, as run on the reference: hips to 0 and
-// levelling the hull, knees to -0.1 (observation 0.9) damping the bounce; halved and clipped.
-inline std::array<double, 4> hold_pose_action(const std::array<float, 24>& s) {
-  std::array<double, 4> a{};
-  for (size_t side = 0; side < 2; ++side) {
-    const size_t b = 4 + 5 * side;
-    const double hip = 2.0 * (0.0 - s[b]) - 0.25 * s[b + 1] + 3.0 * s[0] + 3.0 * s[1];
-    const double knee = 4.0 * (0.9 - s[b + 2]) - 0.25 * s[b + 3] - 15.0 * s[3];
-    a[2 * side] = std::clamp(0.5 * hip, -1.0, 1.0);
-    a[2 * side + 1] = std::clamp(0.5 * knee, -1.0, 1.0);
-  }
-  return a;
 }
 
 // Hold-pose from reset: the 1-based step at which the episode ends (0: still standing after

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "host/app/compare.hpp"
+#include "host/app/compare_plot.hpp"
 #include "host/app/tasks.hpp"
 #include "host/config/config_error.hpp"
 #include "host/env/discretised_env.hpp"
@@ -160,4 +161,30 @@ TEST_CASE("a run's outcome comes from its log: totals and the first crossing of 
   const std::string md = compare_markdown("walker", {"ars"}, {a, b}, 5000, 300.0, 20);
   CHECK_THAT(md, Catch::Contains("| ars | 200.0 ± 100.0 | 1/2 | 66 | 2.5 | 6.9 |"));  // 7 falls in 101 episodes
   CHECK_THAT(md, Catch::Contains("| ars | 2 | 100.0 ± 0.0 | 0/20 | 2 |"));
+}
+
+TEST_CASE("compare.png's band: the mean, min and max over seeds of each seed's smoothed return") {
+  // Seed A logs every 10 steps, seed B once (a NEAT-like learner); x runs to 100.
+  Series a, b;
+  for (int x = 10; x <= 100; x += 10) a.emplace_back(x, x);  // return = x
+  b.emplace_back(50.0, -50.0);
+  const std::vector<BandPoint> band = seed_band({a, b}, 10, 0.25);  // x = 10, 20, ..., 100; window 25
+  REQUIRE(band.size() == 10);
+  // At x = 10..40 only seed A has logged: its mean over (x - 25, x].
+  CHECK(band[0].x == 10.0);
+  CHECK(band[0].mean == 10.0);
+  CHECK(band[2].mean == Approx((10.0 + 20.0 + 30.0) / 3));
+  CHECK(band[2].lo == band[2].hi);
+  // From x = 50 seed B counts, and holds its one return once its window has passed.
+  CHECK(band[4].mean == Approx(((30.0 + 40.0 + 50.0) / 3 - 50.0) / 2));
+  CHECK(band[9].lo == -50.0);
+  CHECK(band[9].hi == Approx((80.0 + 90.0 + 100.0) / 3));
+  CHECK(band[9].mean == Approx((90.0 - 50.0) / 2));
+  CHECK(seed_band({}, 10, 0.25).empty());
+  CHECK(seed_band({Series{}}, 10, 0.25).empty());
+
+  const Series by_steps = series_from_log({{{"total_steps", 100}, {"wall_s", 1.5}, {"charts/episodic_return", 7.0}}}, false);
+  const Series by_wall = series_from_log({{{"total_steps", 100}, {"wall_s", 1.5}, {"charts/episodic_return", 7.0}}}, true);
+  CHECK(by_steps == Series{{100.0, 7.0}});
+  CHECK(by_wall == Series{{1.5, 7.0}});
 }

@@ -76,6 +76,16 @@ TEST_CASE("the learning curve is plotted to a png by gnuplot") {
   fs::remove_all(root);
 }
 
+TEST_CASE("a run with no finished episode gets no curve, and the reason says so") {
+  const fs::path root = fresh_dir("curve");
+  RunDir run = RunDir::create(root, "r");
+  std::string error;
+  CHECK_FALSE(plot_curve(run.log_path(), run.curve_path(), "empty", &error));
+  CHECK_THAT(error, Catch::Contains("no episode finished"));
+  CHECK_FALSE(fs::exists(run.curve_path()));
+  fs::remove_all(root);
+}
+
 TEST_CASE("a run whose path holds a quote, a dollar and spaces still gets its curve") {
   const fs::path root = fresh_dir("curve") / "it's $HOME; `x`";
   fs::create_directories(root);

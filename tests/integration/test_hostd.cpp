@@ -350,7 +350,7 @@ TEST_CASE("every learner trains on the walker in-process, leaves a policy and a 
       {"--learner", "neat", "--generations", "2", "--threads", "2"},
       {"--learner", "ars", "--generations", "2", "--threads", "2"},
       {"--learner", "ddpg", "--steps", "1200"},
-      {"--learner", "dqn", "--steps", "1200"},
+      {"--learner", "dqn", "--steps", "1700"},  // the grid's flailing can stand up to the 1600-step limit
   };
   for (const auto& extra : runs) {
     const fs::path dir = root / extra[1];

@@ -7,29 +7,16 @@
 #include <vector>
 
 #include "host/env/walker_task.hpp"
-#include "host/learn/bench.hpp"
+#include "tests/walker/hold_pose.hpp"
 #include "sim/walker/walker_model.hpp"
 
 using gaitlab::host::StepResult;
-using gaitlab::host::WalkerTask;
+using gaitlab::host::OdeWalkerTask;
 using gaitlab::host::WalkerTaskConfig;
+using gaitlab::test::hold_pose;
 using gaitlab::sim::WalkerModel;
 
 namespace {
-
-// Holds straight legs under the hull: PD on hips (hip 0) and knees (knee -0.1, i.e. observation
-// 0.9), hips also levelling the hull, knees damping the bounce. Actions are scaled by 0.5 and clipped.
-std::vector<float> hold_pose(const std::vector<float>& s) {
-  std::vector<float> a(4);
-  for (int side = 0; side < 2; ++side) {
-    const size_t b = 4 + 5 * static_cast<size_t>(side);
-    const double hip = 2.0 * (0.0 - s[b]) - 0.25 * s[b + 1] + 3.0 * s[0] + 3.0 * s[1];
-    const double knee = 4.0 * (0.9 - s[b + 2]) - 0.25 * s[b + 3] - 15.0 * s[3];
-    a[2 * static_cast<size_t>(side)] = static_cast<float>(std::clamp(0.5 * hip, -1.0, 1.0));
-    a[2 * static_cast<size_t>(side) + 1] = static_cast<float>(std::clamp(0.5 * knee, -1.0, 1.0));
-  }
-  return a;
-}
 
 // A hand-written walking controller in the spirit of Gymnasium's BipedalWalkerHeuristics: lift one
 // leg forward, put it down, push off with the other, swap; plus hull-angle and bounce damping.
@@ -90,7 +77,7 @@ std::vector<float> random_action(std::mt19937_64& rng) {
 
 // Observations of `steps` random-action steps (resets included) from a task seeded `seed`.
 std::vector<std::vector<float>> random_rollout(uint64_t seed, int steps) {
-  WalkerTask task(seed);
+  OdeWalkerTask task(seed);
   std::mt19937_64 rng(seed);
   std::vector<std::vector<float>> out;
   out.push_back(task.reset());
@@ -104,9 +91,9 @@ std::vector<std::vector<float>> random_rollout(uint64_t seed, int steps) {
 
 }  // namespace
 
-TEST_CASE("walker spec matches BipedalWalker-v3") {
-  WalkerTask task(1);
-  CHECK(task.spec().name == "walker");
+TEST_CASE("walker-ode has BipedalWalker-v3's spec under its own name") {
+  OdeWalkerTask task(1);
+  CHECK(task.spec().name == "walker-ode");
   CHECK(task.spec().obs_dim == 24);
   CHECK(task.spec().action_dim == 4);
   CHECK(task.spec().action_count == 0);
@@ -114,7 +101,7 @@ TEST_CASE("walker spec matches BipedalWalker-v3") {
 }
 
 TEST_CASE("observation at reset has the reference layout and scales") {
-  WalkerTask task(3);
+  OdeWalkerTask task(3);
   const auto s = task.reset();
   const auto& m = task.model();
   REQUIRE(s.size() == 24);
@@ -140,7 +127,7 @@ TEST_CASE("observation at reset has the reference layout and scales") {
 // A zero action leaves the motors limp (torque limit 80 * |a| = 0, as in Gymnasium), so the walker
 // folds at the knees and falls within about 100 steps; standing needs a controller.
 TEST_CASE("holding the pose keeps the walker standing and upright for 100 steps") {
-  WalkerTask task(5);
+  OdeWalkerTask task(5);
   auto s = task.reset();
   const double y0 = task.model().hull_y();
   for (int i = 0; i < 100; ++i) {
@@ -155,7 +142,7 @@ TEST_CASE("holding the pose keeps the walker standing and upright for 100 steps"
 }
 
 TEST_CASE("the model stays planar over 1600 random steps") {
-  WalkerTask task(9);
+  OdeWalkerTask task(9);
   std::mt19937_64 rng(9);
   task.reset();
   double worst = 0.0;
@@ -168,7 +155,7 @@ TEST_CASE("the model stays planar over 1600 random steps") {
 }
 
 TEST_CASE("hip and knee limits hold under random actions") {
-  WalkerTask task(13);
+  OdeWalkerTask task(13);
   std::mt19937_64 rng(13);
   task.reset();
   constexpr double kTolerance = 0.08;  // ODE's stops are stiff but not rigid under 80 Nm motors
@@ -195,7 +182,7 @@ TEST_CASE("hip and knee limits hold under random actions") {
 }
 
 TEST_CASE("a fall gives -100, terminates and counts as fell") {
-  WalkerTask task(17);
+  OdeWalkerTask task(17);
   task.reset();
   // Both hips driven forward and both knees folded: the walker sits down on its hull.
   StepResult r;
@@ -212,37 +199,13 @@ TEST_CASE("a fall gives -100, terminates and counts as fell") {
   CHECK_THROWS_AS(task.step({0, 0, 0, 0}), std::logic_error);
 }
 
-TEST_CASE("an episode is truncated at the step limit without a fall") {
-  WalkerTaskConfig config;
-  config.episode_steps = 40;
-  WalkerTask task(21, config);
-  auto s = task.reset();
-  StepResult r;
-  for (int i = 0; i < 40; ++i) {
-    r = task.step(hold_pose(s));
-    s = r.obs;
-    if (i < 39) REQUIRE_FALSE(r.truncated);
-  }
-  CHECK(r.truncated);
-  CHECK_FALSE(r.terminated);
-}
-
-TEST_CASE("bad actions are rejected") {
-  WalkerTask task(1);
-  CHECK_THROWS_AS(task.step({0, 0, 0, 0}), std::logic_error);  // before reset
-  task.reset();
-  CHECK_THROWS_AS(task.step({0, 0, 0}), std::invalid_argument);
-  CHECK_THROWS_AS(task.step({0, NAN, 0, 0}), std::invalid_argument);
-  CHECK_THROWS_AS(task.step(1), std::logic_error);  // discrete interface
-}
-
 TEST_CASE("the same seed gives the identical observation sequence and another seed does not") {
   const auto a = random_rollout(42, 400);
   const auto b = random_rollout(42, 400);
   const auto c = random_rollout(43, 400);
   CHECK(a == b);
   CHECK(a != c);
-  WalkerTask t1(42), t2(43);
+  OdeWalkerTask t1(42), t2(43);
   t1.reset();
   t2.reset();
   CHECK(t1.model().terrain_y() != t2.model().terrain_y());
@@ -265,7 +228,7 @@ TEST_CASE("walkers stepping in parallel threads give the same results as serial 
 }
 
 TEST_CASE("a hand-made gait moves the walker forward and earns positive shaping reward") {
-  WalkerTask task(7);
+  OdeWalkerTask task(7);
   auto s = task.reset();
   const double x0 = task.model().hull_x();
   HeuristicGait gait;
@@ -280,19 +243,11 @@ TEST_CASE("a hand-made gait moves the walker forward and earns positive shaping 
   CHECK(ret > 50.0);
 }
 
-// How fast is the benchmark's own answer (README, "hostd bench walker-steps"); here only its shape.
-TEST_CASE("bench walker-steps reports single and all-thread step rates") {
-  const auto j = gaitlab::host::bench_env_steps("walker-steps", gaitlab::host::walker_factory(), 0.2);
-  CHECK(j.at("bench") == "walker-steps");
-  CHECK(j.at("steps_per_s_single").get<double>() > 0.0);
-  CHECK(j.at("steps_per_s_all").get<double>() > 0.0);
-  CHECK(j.at("threads").get<unsigned>() >= 1u);
-}
-
 TEST_CASE("the hand-made gait scores near the solved threshold over a full episode") {
-  // Gymnasium's heuristic scores about 300 on BipedalWalker-v3; an equivalent model must let a
-  // controller of the same design walk the whole terrain too.
-  WalkerTask task(7);
+  // The ODE model forgives balance errors: this controller walks the whole terrain here, while
+  // Gymnasium's own heuristic falls on 18 of 20 seeds of BipedalWalker-v3 (and of `walker`,
+  // tests/box2d_walker). That gap is why `walker-ode` is not the benchmark (issue 12).
+  OdeWalkerTask task(7);
   auto s = task.reset();
   HeuristicGait gait;
   double ret = 0.0;
@@ -304,24 +259,4 @@ TEST_CASE("the hand-made gait scores near the solved threshold over a full episo
   } while (!r.terminated && !r.truncated);
   CHECK_FALSE(r.fell);
   CHECK(ret > 250.0);
-}
-
-TEST_CASE("walker_factory builds independent walkers, and every reset draws a new terrain") {
-  const auto factory = gaitlab::host::walker_factory();
-  auto a = factory(5);
-  auto b = factory(5);
-  REQUIRE(a->spec().name == "walker");
-  CHECK(a->reset() == b->reset());
-  auto* wa = dynamic_cast<WalkerTask*>(a.get());
-  REQUIRE(wa != nullptr);
-  const auto first_terrain = wa->model().terrain_y();
-  // Walkers share no state: stepping one twice first does not change what the other does.
-  const auto a1 = a->step({0.5f, 0.0f, -0.5f, 0.0f});
-  const auto a2 = a->step({0.0f, 0.3f, 0.0f, 0.3f});
-  const auto b1 = b->step({0.5f, 0.0f, -0.5f, 0.0f});
-  const auto b2 = b->step({0.0f, 0.3f, 0.0f, 0.3f});
-  CHECK(a1.obs == b1.obs);
-  CHECK(a2.obs == b2.obs);
-  a->reset();
-  CHECK(wa->model().terrain_y() != first_terrain);
 }
