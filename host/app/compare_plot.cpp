@@ -92,9 +92,8 @@ bool plot_compare(const fs::path& dir, const std::vector<std::string>& learners,
       plot += (plot.empty() ? "" : ", ") + gnuplot_quoted(table.string()) +
               " using 1:3:4 with filledcurves fs transparent solid 0.15 noborder" + colour + " notitle, " +
               gnuplot_quoted(table.string()) + " using 1:2 with lines lw 2" + colour + " title " +
-              gnuplot_quoted(learners[k] + " (mean over seeds, min-max band)") + ", " +
-              gnuplot_quoted(markers.string()) + " using " + (panel == 0 ? "1" : "2") +
-              ":3 with points pt 7 ps 1.3" + colour + " title " + gnuplot_quoted(learners[k] + " final evaluation");
+              gnuplot_quoted(learners[k]) + ", " + gnuplot_quoted(markers.string()) + " using " +
+              (panel == 0 ? "1" : "2") + ":3 with points pt 7 ps 1.3" + colour + " notitle";
     }
   }
   std::error_code ec;
@@ -103,13 +102,18 @@ bool plot_compare(const fs::path& dir, const std::vector<std::string>& learners,
     if (error) *error = "no run logged a training return";
     return false;
   }
-  const std::string solved = "solved (" + fixed(threshold, 1) + ")";
-  std::string script = "set multiplot layout 1,2 title " + gnuplot_quoted("hostd compare: " + task) + "\n" +
-                       "set grid\nset key bottom right font ',8'\nset ylabel 'training return (smoothed)'\n";
+  const std::string title = "hostd compare: " + task + ". Lines: mean over seeds of the smoothed training return, " +
+                            "band: min to max over seeds; dots: each run's final evaluation; dashed: solved (" +
+                            fixed(threshold, 0) + ")";
+  // The offset keeps the solved line off the frame and below the one-row key.
+  std::string script = "set multiplot layout 1,2 title " + gnuplot_quoted(title) + " font ',10'\n" +
+                       "set grid\nset key top left horizontal\nset offsets graph 0, graph 0, graph 0.15, graph 0\n"
+                       "set ylabel 'training return'\n";
   const char* xlabels[2] = {"env steps", "wall time, s"};
   for (int panel = 0; panel < 2; ++panel) {
+    if (panel == 1) script += "unset key\n";  // the same learners, the same colours
     script += std::string("set xlabel '") + xlabels[panel] + "'\nplot " + panels[panel] + ", " + fixed(threshold, 1) +
-              " with lines dt 2 lc 'black' title " + gnuplot_quoted(solved) + "\n";
+              " with lines dt 2 lc 'black' notitle\n";
   }
   script += "unset multiplot\n";
   const bool ok = render_gnuplot(dir / "compare.png", script, error, 1500, 560);
