@@ -116,7 +116,7 @@ std::string compare_markdown(const std::string& task, const std::vector<std::str
 
 int run_compare(const CompareArgs& args) {
   if (resolve_backend({"compare", args.task, "", std::nullopt, false, false}) != Backend::Simulated) {
-    throw ConfigError("--task " + args.task + ": compare trains in-process, on a simulated task (walker)");
+    throw ConfigError("--task " + args.task + ": compare trains in-process, on a simulated task (walker, walker-ode)");
   }
   if (args.learners.empty()) throw ConfigError("--learners: name at least one learner");
   for (const std::string& l : args.learners) {
