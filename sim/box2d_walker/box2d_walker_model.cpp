@@ -188,7 +188,6 @@ void Box2dWalkerModel::create_walker() {
   const double init_x = kTerrainStep * kTerrainStartpad / 2;
   const double init_y = kTerrainHeight + 2 * kLegH;
 
-  static constexpr double kHullPoly[5][2] = {{-30, +9}, {+6, +9}, {+34, +1}, {+34, -8}, {-30, -8}};
   b2Vec2 hull_vertices[5];
   for (int i = 0; i < 5; ++i) hull_vertices[i] = vec(kHullPoly[i][0] / kScale, kHullPoly[i][1] / kScale);
   b2PolygonShape hull_shape;

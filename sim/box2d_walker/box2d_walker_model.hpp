@@ -15,6 +15,8 @@
 #include <memory>
 #include <vector>
 
+#include "sim/walker/bipedal_walker_constants.hpp"
+
 namespace gaitlab::sim {
 
 struct Box2dWalkerStepResult {
@@ -24,30 +26,8 @@ struct Box2dWalkerStepResult {
   bool hull_contact = false;  // the hull touched the ground (Gymnasium's game_over)
 };
 
-class Box2dWalkerModel {
+class Box2dWalkerModel : public BipedalWalkerConstants {
  public:
-  static constexpr int kObsDim = 24;
-  static constexpr int kActionDim = 4;  // hip0 knee0 hip1 knee1
-  static constexpr int kFps = 50;
-  static constexpr double kScale = 30.0;
-  static constexpr double kMotorsTorque = 80.0;
-  static constexpr double kSpeedHip = 4.0;
-  static constexpr double kSpeedKnee = 6.0;
-  static constexpr double kLidarRange = 160.0 / kScale;
-  static constexpr double kInitialRandom = 5.0;
-  static constexpr double kLegDown = -8.0 / kScale;
-  static constexpr double kLegW = 8.0 / kScale;
-  static constexpr double kLegH = 34.0 / kScale;
-  static constexpr double kViewportW = 600.0;
-  static constexpr double kViewportH = 400.0;
-  static constexpr double kTerrainStep = 14.0 / kScale;
-  static constexpr int kTerrainLength = 200;  // in steps
-  static constexpr double kTerrainHeight = kViewportH / kScale / 4.0;
-  static constexpr int kTerrainGrass = 10;
-  static constexpr int kTerrainStartpad = 20;
-  static constexpr double kFriction = 2.5;
-  static constexpr double kHipLo = -0.8, kHipHi = 1.1, kKneeLo = -1.6, kKneeHi = -0.1;
-
   Box2dWalkerModel();
   ~Box2dWalkerModel();
   Box2dWalkerModel(const Box2dWalkerModel&) = delete;

@@ -14,15 +14,10 @@ namespace {
 
 using W = WalkerModel;
 
-constexpr double kLegDown = -8.0 / W::kScale;
-constexpr double kLegW = 8.0 / W::kScale;
-constexpr double kLegH = 34.0 / W::kScale;
-constexpr double kViewportW = 600.0;
-constexpr double kViewportH = 400.0;
 constexpr double kHullDensity = 5.0;
 constexpr double kLegDensity = 1.0;
-// Box2D mixes friction as sqrt(a * b): ground 2.5 with the legs' default 0.2 and the hull's 0.1.
-constexpr double kGroundFriction = 2.5;
+// Box2D mixes friction as sqrt(a * b): the ground's kFriction with the legs' default 0.2 and the
+// hull's 0.1.
 constexpr double kLegFriction = 0.2;
 constexpr double kHullFriction = 0.1;
 // Collision thickness along z; masses do not depend on it (see the header).
@@ -31,9 +26,6 @@ constexpr double kTerrainThickness = 1.0;
 constexpr int kMaxContacts = 4;  // per geom pair
 constexpr int kMaxKept = 8;      // per robot geom, after merging
 constexpr int kBodies = 5;  // hull, upper0, lower0, upper1, lower1
-
-// Hull polygon in pixels (Gymnasium HULL_POLY).
-constexpr double kHullPoly[5][2] = {{-30, 9}, {6, 9}, {34, 1}, {34, -8}, {-30, -8}};
 
 enum class Part : intptr_t { Terrain = 0, Hull = 1, Upper = 2, Lower0 = 3, Lower1 = 4 };
 
@@ -45,8 +37,8 @@ struct PolygonMass {
 PolygonMass hull_polygon_mass() {
   double area = 0, cx = 0, cy = 0, i_origin = 0;
   for (int k = 0; k < 5; ++k) {
-    const double x1 = kHullPoly[k][0] / W::kScale, y1 = kHullPoly[k][1] / W::kScale;
-    const double x2 = kHullPoly[(k + 1) % 5][0] / W::kScale, y2 = kHullPoly[(k + 1) % 5][1] / W::kScale;
+    const double x1 = W::kHullPoly[k][0] / W::kScale, y1 = W::kHullPoly[k][1] / W::kScale;
+    const double x2 = W::kHullPoly[(k + 1) % 5][0] / W::kScale, y2 = W::kHullPoly[(k + 1) % 5][1] / W::kScale;
     const double cross = x1 * y2 - x2 * y1;
     area += 0.5 * cross;
     cx += cross * (x1 + x2) / 6.0;
@@ -299,7 +291,7 @@ void WalkerModel::physics_step(double dt, bool push) {
     const int first = std::clamp(static_cast<int>(std::floor(aabb[0] / kTerrainStep)) - 1, 0, n_seg);
     const int last = std::clamp(static_cast<int>(std::floor(aabb[1] / kTerrainStep)) + 1, 0, n_seg - 1);
     const auto part = static_cast<Part>(reinterpret_cast<intptr_t>(dGeomGetData(g)));
-    const double mu = std::sqrt(kGroundFriction * (part == Part::Hull ? kHullFriction : kLegFriction));
+    const double mu = std::sqrt(W::kFriction * (part == Part::Hull ? kHullFriction : kLegFriction));
     // Box-on-box contacts come in pairs at the two z faces, and a corner over a segment joint
     // touches both segments: such contacts coincide in the plane and make the step's matrix
     // singular, so only one of each is kept, with its normal flattened into the plane.

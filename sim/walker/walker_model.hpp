@@ -19,6 +19,8 @@
 #include <memory>
 #include <vector>
 
+#include "sim/walker/bipedal_walker_constants.hpp"
+
 namespace gaitlab::sim {
 
 struct WalkerConfig {
@@ -32,24 +34,8 @@ struct WalkerStepResult {
   bool hull_contact = false; // the hull touched the ground (a fall)
 };
 
-class WalkerModel {
+class WalkerModel : public BipedalWalkerConstants {
  public:
-  static constexpr int kObsDim = 24;
-  static constexpr int kActionDim = 4;  // hip0 knee0 hip1 knee1
-  static constexpr int kFps = 50;
-  static constexpr double kScale = 30.0;
-  static constexpr double kMotorsTorque = 80.0;
-  static constexpr double kSpeedHip = 4.0;
-  static constexpr double kSpeedKnee = 6.0;
-  static constexpr double kHipLo = -0.8, kHipHi = 1.1, kKneeLo = -1.6, kKneeHi = -0.1;
-  static constexpr double kInitialRandom = 5.0;
-  static constexpr double kTerrainStep = 14.0 / kScale;
-  static constexpr int kTerrainLength = 200;
-  static constexpr int kTerrainGrass = 10;
-  static constexpr int kTerrainStartpad = 20;
-  static constexpr double kTerrainHeight = 400.0 / kScale / 4.0;
-  static constexpr double kLidarRange = 160.0 / kScale;
-
   explicit WalkerModel(const WalkerConfig& config = {});
   ~WalkerModel();
   WalkerModel(const WalkerModel&) = delete;
