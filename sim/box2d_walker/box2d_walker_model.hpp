@@ -1,15 +1,15 @@
 #pragma once
-// Gymnasium's BipedalWalker-v3 (normal terrain), ported to C++ on Box2D 2.4.1: the same bodies,
-// fixtures, joints, motors, lidar, observation, reward, terminations and reset as
+// Gymnasium's BipedalWalker-v3 (normal terrain), ported to C++: the same bodies, fixtures, joints,
+// motors, lidar, observation, reward, terminations and reset as
 // gymnasium/envs/box2d/bipedal_walker.py, with numpy's random stream for the same seed
-// (numpy_random.hpp). The interface mirrors sim/walker's WalkerModel so one can replace the other.
-// Differences from the reference (Box2D 2.3 vs 2.4, fresh world per reset, ...): README.md here.
+// (numpy_random.hpp). The physics is Box2D 2.3's, the version the reference runs: by default our
+// own implementation of its algorithms for this scene (b23/), or Debian's libbox2d 2.4.1 to
+// measure what 2.4 changes (walker_physics.hpp). The interface mirrors sim/walker's WalkerModel
+// so one can replace the other. Differences from the reference, measured: README.md here.
 //
-// Threads: each model owns its b2World and contact listener, so separate models may step on
-// separate threads with the serial results (tested). Box2D's process-wide state is its contact
-// function table, filled once through a thread-safe static before any model steps (the .cpp says
-// why), and its GJK/TOI statistics counters, which threads bump concurrently but nothing reads.
-// One model must not be used by two threads at once.
+// Threads: each model owns its world, so separate models may step on separate threads with the
+// serial results (tested); b23 has no process-wide state, and libbox2d's (its contact function
+// table) is filled once before any model steps. One model must not be used by two threads at once.
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -18,6 +18,15 @@
 #include "sim/walker/bipedal_walker_constants.hpp"
 
 namespace gaitlab::sim {
+
+class NumpyPcg64;
+class WalkerPhysics;
+struct WalkerContacts;
+
+enum class WalkerEngine {
+  kBox2d23,     // our Box2D 2.3 (sim/box2d_walker/b23): the reference's engine, and fast
+  kLibbox2d24,  // Debian's libbox2d 2.4.1, with 2.3's joint limits emulated
+};
 
 struct Box2dWalkerStepResult {
   std::array<float, 24> obs{};
@@ -28,7 +37,7 @@ struct Box2dWalkerStepResult {
 
 class Box2dWalkerModel : public BipedalWalkerConstants {
  public:
-  Box2dWalkerModel();
+  explicit Box2dWalkerModel(WalkerEngine engine = WalkerEngine::kBox2d23);
   ~Box2dWalkerModel();
   Box2dWalkerModel(const Box2dWalkerModel&) = delete;
   Box2dWalkerModel& operator=(const Box2dWalkerModel&) = delete;
@@ -50,19 +59,15 @@ class Box2dWalkerModel : public BipedalWalkerConstants {
   const std::vector<double>& terrain_y() const { return terrain_y_; }
 
  private:
-  struct Box2d;
-  class ContactDetector;
-  void generate_terrain();
-  void consume_cloud_draws();
-  void create_walker();
+  void generate_terrain(NumpyPcg64& rng);
   void require_reset(const char* what) const;
 
-  std::unique_ptr<Box2d> box2d_;
+  WalkerEngine engine_;
+  std::unique_ptr<WalkerPhysics> physics_;
+  std::unique_ptr<WalkerContacts> contacts_;
   std::vector<double> terrain_x_, terrain_y_;
   double prev_shaping_ = 0.0;
   bool has_prev_shaping_ = false;
-  bool game_over_ = false;
-  bool ground_contact_[2] = {false, false};  // lower leg 0 and 1
 };
 
 }  // namespace gaitlab::sim

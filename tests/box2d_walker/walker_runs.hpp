@@ -16,13 +16,14 @@
 namespace gaitlab::test {
 
 using sim::Box2dWalkerModel;
+using sim::WalkerEngine;
 
 inline constexpr int kEpisodeSteps = 1600;  // BipedalWalker-v3's TimeLimit
 
 // Zero action from reset: the 1-based step at which the hull first touches the ground (0: never
 // within max_steps).
-inline int zero_action_fall_step(uint64_t seed, int max_steps = 400) {
-  Box2dWalkerModel model;
+inline int zero_action_fall_step(uint64_t seed, int max_steps = 400, WalkerEngine engine = WalkerEngine::kBox2d23) {
+  Box2dWalkerModel model(engine);
   model.reset(seed);
   for (int step = 1; step <= max_steps; ++step) {
     if (model.step(std::array<float, 4>{0, 0, 0, 0}).hull_contact) return step;
@@ -45,9 +46,10 @@ struct SineGaitRun {
 };
 
 // first_t shifts the phase: the reference's runs start at t = 0.
-inline SineGaitRun sine_gait_run(uint64_t seed, double amplitude = 0.2, int first_t = 0) {
+inline SineGaitRun sine_gait_run(uint64_t seed, double amplitude = 0.2, int first_t = 0,
+                                 WalkerEngine engine = WalkerEngine::kBox2d23) {
   constexpr int kMarks[4] = {50, 100, 200, 300};
-  Box2dWalkerModel model;
+  Box2dWalkerModel model(engine);
   model.reset(seed);
   SineGaitRun run;
   size_t mark = 0;
@@ -61,8 +63,8 @@ inline SineGaitRun sine_gait_run(uint64_t seed, double amplitude = 0.2, int firs
 
 // Hold-pose from reset: the 1-based step at which the episode ends (0: still standing after
 // max_steps).
-inline int hold_pose_fall_step(uint64_t seed, int max_steps = 200) {
-  Box2dWalkerModel model;
+inline int hold_pose_fall_step(uint64_t seed, int max_steps = 200, WalkerEngine engine = WalkerEngine::kBox2d23) {
+  Box2dWalkerModel model(engine);
   std::array<float, 24> s = model.reset(seed);
   for (int step = 1; step <= max_steps; ++step) {
     const sim::Box2dWalkerStepResult r = model.step(hold_pose_action(s));
@@ -79,8 +81,8 @@ struct EpisodeResult {
 };
 
 // Gymnasium's heuristic for one episode, its first action computed from the reset observation.
-inline EpisodeResult heuristic_episode(uint64_t seed) {
-  Box2dWalkerModel model;
+inline EpisodeResult heuristic_episode(uint64_t seed, WalkerEngine engine = WalkerEngine::kBox2d23) {
+  Box2dWalkerModel model(engine);
   std::array<float, 24> s = model.reset(seed);
   GymnasiumHeuristic heuristic;
   EpisodeResult result;
@@ -121,8 +123,8 @@ inline Trajectory random_action_trajectory(uint64_t seed, int steps) {
 }
 
 // Steps per second on the calling thread with uniform random actions, resets included.
-inline double random_action_steps_per_second(int steps) {
-  Box2dWalkerModel model;
+inline double random_action_steps_per_second(int steps, WalkerEngine engine = WalkerEngine::kBox2d23) {
+  Box2dWalkerModel model(engine);
   model.reset(1);
   std::mt19937_64 actions(7);
   std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
