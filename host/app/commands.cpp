@@ -11,6 +11,7 @@
 #include "host/app/train_config.hpp"
 #include "host/env/mega_balance.hpp"
 #include "host/learn/baselines.hpp"
+#include "host/learn/walker_baselines.hpp"
 #include "host/learn/bench.hpp"
 #include "host/config/config_error.hpp"
 #include "host/config/json_file.hpp"
@@ -314,8 +315,9 @@ int run_eval(const EvalArgs& args) {
   std::optional<TrainConfig> run_config;
   if (!args.baseline && fs::exists(sibling)) run_config = train_config_from_json(read_json_file(sibling, "config"));
   const std::string task = args.task ? *args.task : run_config ? run_config->task : "mega-balance";
-  if (args.baseline && task != "mega-balance") {
-    throw ConfigError("--baseline " + *args.baseline + ": the baselines drive the Mega (--task mega-balance), not " + task);
+  if (args.baseline && task != "mega-balance" && !is_walker_task(task)) {
+    throw ConfigError("--baseline " + *args.baseline + ": baselines drive the Mega (--task mega-balance) or a walker (" +
+                      "walker, walker-ode), not " + task);
   }
   const std::string robot = task == "brat-walk" ? "brat" : "mega";
   const Backend backend =
@@ -323,11 +325,14 @@ int run_eval(const EvalArgs& args) {
 
   if (backend == Backend::Simulated) {
     const EnvFactory factory = simulated_task_factory(task, learner);
-    const ActorFactory actor = actor_from_policy(policy, factory(args.seed)->spec());
+    const EnvSpec spec = factory(args.seed)->spec();
+    const ActorFactory actor =
+        args.baseline ? walker_baseline(*args.baseline, spec, args.seed) : actor_from_policy(policy, spec);
     WorkerPool pool(args.threads);
     nlohmann::json result = to_json(evaluate_episodes(factory, actor, args.episodes, args.seed, pool));
     result["task"] = task;
     result["learner"] = learner;
+    if (args.baseline) result["baseline"] = *args.baseline;
     std::printf("%s\n", result.dump().c_str());
     return kExitOk;
   }
@@ -465,7 +470,22 @@ int run_bench(const BenchArgs& args) {
   if (args.name == "dqn-update") {
     result = bench_dqn_update(args.seconds);
   } else if (args.name == "walker-steps") {
+    // Read the peer's figure first: a bad file is refused before three seconds of measuring.
+    nlohmann::json peer;
+    if (args.peer_file) {
+      peer = read_json_file(*args.peer_file, "peer");
+      const auto it = peer.is_object() ? peer.find("steps_per_s") : peer.end();
+      if (it == peer.end() || !it->is_number() || it->get<double>() <= 0.0) {
+        throw ConfigError("--peer " + args.peer_file->string() + ": \"steps_per_s\" " +
+                          (it == peer.end() ? std::string("is missing") : it->dump() + " is not a number > 0") +
+                          " (tools/bench-gymnasium-walker writes it)");
+      }
+    }
     result = bench_simulated_steps(args.seconds);
+    if (args.peer_file) {
+      result["peer"] = peer;
+      result["ratio_to_peer"] = result.at("steps_per_s_single").get<double>() / peer.at("steps_per_s").get<double>();
+    }
   } else if (args.name == "neat-xor") {
     result = bench_neat_xor(args.seeds, std::max(1, args.threads));
   } else if (args.name == "ars-walker") {

@@ -68,6 +68,7 @@ struct BenchArgs {
   uint64_t seed = 1;      // ars-walker
   std::optional<std::filesystem::path> config_file;  // ars-walker: {"ars": {...}} over the walker preset
   bool quiet = false;     // ars-walker: no progress lines
+  std::optional<std::filesystem::path> peer_file;  // walker-steps: tools/bench-gymnasium-walker's JSON
 };
 
 struct CompareArgs {

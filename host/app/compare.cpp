@@ -14,6 +14,7 @@
 #include "host/app/train_config.hpp"
 #include "host/config/config_error.hpp"
 #include "host/learn/rng.hpp"
+#include "host/learn/walker_baselines.hpp"
 #include "host/run/run_context.hpp"
 #include "host/run/log_keys.hpp"
 #include "host/run/run_dir.hpp"
@@ -194,8 +195,24 @@ int run_compare(const CompareArgs& args) {
     return o;
   });
 
-  const std::string md =
-      compare_markdown(args.task, args.learners, runs, args.budget_steps, threshold, args.eval_episodes);
+  // What the learners must beat: blind and scripted policies on the same held-out episodes.
+  const EnvFactory raw = simulated_task_factory(args.task, "baseline");
+  const EnvSpec spec = raw(1)->spec();
+  const std::vector<std::string>& baseline_names = walker_baseline_names();
+  const std::vector<EvalSummary> baselines = pool.map(baseline_names.size(), [&](size_t k) {
+    WorkerPool serial(1);
+    return evaluate_episodes(raw, walker_baseline(baseline_names[k], spec, eval_seed), args.eval_episodes, eval_seed,
+                             serial);
+  });
+  std::string md = compare_markdown(args.task, args.learners, runs, args.budget_steps, threshold, args.eval_episodes);
+  md += "\nThe same " + std::to_string(args.eval_episodes) + " held-out episodes, played by policies that learn nothing:\n\n";
+  md += "| baseline | eval return (mean ± std over episodes) | falls |\n|---|---|---|\n";
+  nlohmann::json baseline_json = nlohmann::json::array();
+  for (size_t k = 0; k < baselines.size(); ++k) {
+    md += "| " + baseline_names[k] + " | " + fixed(baselines[k].mean_return, 1) + " ± " + fixed(baselines[k].std_return, 1) +
+          " | " + std::to_string(baselines[k].falls) + "/" + std::to_string(baselines[k].episodes) + " |\n";
+    baseline_json.push_back({{"baseline", baseline_names[k]}, {"eval", to_json(baselines[k])}});
+  }
   atomic_write(dir / "compare.md", md);
   nlohmann::json summary = nlohmann::json::array();
   for (const RunOutcome& r : runs) {
@@ -214,7 +231,8 @@ int run_compare(const CompareArgs& args) {
                                                      {"threshold", threshold},
                                                      {"budget_steps", args.budget_steps},
                                                      {"eval_episodes", args.eval_episodes},
-                                                     {"runs", summary}})
+                                                     {"runs", summary},
+                                                     {"baselines", baseline_json}})
                                          .dump(2) +
                                          "\n");
   std::string plot_error;

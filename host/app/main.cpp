@@ -18,6 +18,7 @@
 #include "host/app/train_config.hpp"
 #include "host/config/config_error.hpp"
 #include "host/learn/baselines.hpp"
+#include "host/learn/walker_baselines.hpp"
 #include "host/link/robot.hpp"
 #include "host/run/run_context.hpp"
 
@@ -124,7 +125,8 @@ int main(int argc, char** argv) {
   CLI::App* eval_cmd = app.add_subcommand("eval", "Replay a policy.json (or a baseline) on a robot, greedily");
   CLI::Option* policy_opt = eval_cmd->add_option("--policy", eval.policy, "policy.json written by hostd train");
   eval_cmd->add_option("--baseline", eval.baseline,
-                       "Instead of a policy (the Mega): " + joined(mega_baseline_names()))
+                       "Instead of a policy: on the Mega " + joined(mega_baseline_names()) + "; on a walker (--task) " +
+                           joined(walker_baseline_names()))
       ->excludes(policy_opt);
   eval_cmd->add_option("--port", eval.connect.port, "Serial device or tcp://host:port; omit to emulate");
   eval_cmd->add_flag("--emulate", eval.emulate, "Evaluate on the emulator (the default without --port)");
@@ -167,6 +169,8 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--seed", bench.seed, "ars-walker: seed")->capture_default_str();
   bench_cmd->add_option("--config", bench.config_file, "ars-walker: JSON {\"ars\": {...}} over the walker preset");
   bench_cmd->add_flag("--quiet", bench.quiet, "ars-walker: no progress lines on stderr");
+  bench_cmd->add_option("--peer", bench.peer_file,
+                        "walker-steps: JSON of tools/bench-gymnasium-walker run on this machine, printed side by side");
 
   CompareArgs compare;
   CLI::App* compare_cmd =

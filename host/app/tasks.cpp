@@ -27,7 +27,8 @@ void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx
 
 nlohmann::json bench_simulated_steps(double seconds) {
   // Gymnasium 1.4.0's BipedalWalker-v3 (pybox2d 2.3.10) with random actions ran 4 200-7 000 steps/s
-  // on one core of this machine (issue 12); there is no Gymnasium here to run beside it.
+  // on one core of this machine (issue 12). Gymnasium is not installable here; where it is,
+  // tools/bench-gymnasium-walker measures it and `--peer` adds that figure (run_bench).
   constexpr double kGymnasiumLow = 4200, kGymnasiumHigh = 7000;
   nlohmann::json j = bench_env_steps("walker-steps", walker_factory(), seconds);
   const double single = j.at("steps_per_s_single").get<double>();

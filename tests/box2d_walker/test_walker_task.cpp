@@ -7,14 +7,14 @@
 
 #include "host/env/walker_task.hpp"
 #include "host/learn/bench.hpp"
-#include "tests/walker/hold_pose.hpp"
+#include "host/learn/hold_pose.hpp"
 
 using gaitlab::host::EnvFactory;
 using gaitlab::host::OdeWalkerTask;
 using gaitlab::host::StepResult;
 using gaitlab::host::WalkerTask;
 using gaitlab::host::WalkerTaskConfig;
-using gaitlab::test::hold_pose;
+using gaitlab::host::hold_pose;
 
 namespace {
 

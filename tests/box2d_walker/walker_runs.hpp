@@ -10,11 +10,13 @@
 #include <vector>
 
 #include "sim/box2d_walker/box2d_walker_model.hpp"
-#include "tests/box2d_walker/gymnasium_heuristic.hpp"
-#include "tests/walker/hold_pose.hpp"
+#include "host/learn/gymnasium_heuristic.hpp"
+#include "host/learn/hold_pose.hpp"
 
 namespace gaitlab::test {
 
+using host::GymnasiumHeuristic;
+using host::hold_pose_action;
 using sim::Box2dWalkerModel;
 using sim::WalkerEngine;
 

@@ -425,6 +425,12 @@ TEST_CASE("hostd compare trains learners x seeds and writes compare.md, compare.
   std::ifstream md_file(*compare_dir / "compare.md");
   const std::string md((std::istreambuf_iterator<char>(md_file)), std::istreambuf_iterator<char>());
   CHECK_THAT(md, Catch::Contains("| ars |") && Catch::Contains("| ddpg |") && Catch::Contains("falls / 100 episodes"));
+  // The blind and scripted policies on the same held-out episodes, beside the learners.
+  REQUIRE(summary["baselines"].size() == 4);
+  for (const auto& b : summary["baselines"]) CHECK(b["eval"]["episodes"] == 2);
+  CHECK(summary["baselines"][0]["baseline"] == "zero");
+  CHECK(summary["baselines"][0]["eval"]["falls"] == 2);
+  CHECK_THAT(md, Catch::Contains("| heuristic |") && Catch::Contains("| zero |"));
   CHECK_THAT(compare.out(), Catch::Contains("compare.md"));
   CHECK(fs::exists(*compare_dir / "compare.png"));
 
@@ -432,6 +438,20 @@ TEST_CASE("hostd compare trains learners x seeds and writes compare.md, compare.
   REQUIRE(bad.wait_exit(20s) == 2);
   CHECK_THAT(bad.err(), Catch::Contains("ppo"));
   fs::remove_all(root);
+}
+
+TEST_CASE("hostd eval --baseline plays a walker baseline in-process and prints its summary") {
+  ChildProcess eval({bin("hostd"), "eval", "--task", "walker", "--baseline", "zero", "--episodes", "3", "--threads", "2"});
+  REQUIRE(eval.wait_exit(60s) == 0);
+  const auto e = nlohmann::json::parse(eval.out());
+  CHECK(e["baseline"] == "zero");
+  CHECK(e["task"] == "walker");
+  CHECK(e["episodes"] == 3);
+  CHECK(e["falls"] == 3);
+  CHECK(e["mean_return"].get<double>() < -80.0);
+  ChildProcess bad({bin("hostd"), "eval", "--task", "walker", "--baseline", "gait-hips"});
+  REQUIRE(bad.wait_exit(20s) == 2);
+  CHECK_THAT(bad.err(), Catch::Contains("gait-hips") && Catch::Contains("heuristic"));
 }
 
 TEST_CASE("hostd bench ars-walker reports its best evaluation when the time runs out") {
@@ -464,6 +484,20 @@ TEST_CASE("hostd bench neat-xor and walker-steps print one JSON object each") {
   CHECK(w["bench"] == "walker-steps");
   CHECK(w["steps_per_s_single"].get<double>() > 0);
   CHECK(w["steps_per_s_all"].get<double>() > 0);
+
+  // Side by side with tools/bench-gymnasium-walker's output (written here by hand: no Gymnasium).
+  const fs::path root = fresh_dir("gaitlab-it", "peer");
+  std::ofstream(root / "peer.json") << R"({"bench": "gymnasium-walker-steps", "steps_per_s": 5000.0})";
+  ChildProcess with_peer({bin("hostd"), "bench", "walker-steps", "--seconds", "0.5", "--peer", (root / "peer.json").string()});
+  REQUIRE(with_peer.wait_exit(60s) == 0);
+  const auto p = nlohmann::json::parse(with_peer.out());
+  CHECK(p["peer"]["steps_per_s"] == 5000.0);
+  CHECK(p["ratio_to_peer"].get<double>() == Approx(p["steps_per_s_single"].get<double>() / 5000.0));
+  std::ofstream(root / "bad.json") << R"({"steps_per_s": "fast"})";
+  ChildProcess bad({bin("hostd"), "bench", "walker-steps", "--peer", (root / "bad.json").string()});
+  REQUIRE(bad.wait_exit(20s) == 2);
+  CHECK_THAT(bad.err(), Catch::Contains("steps_per_s") && Catch::Contains("\"fast\""));
+  fs::remove_all(root);
 }
 
 TEST_CASE("neat trains brat-walk on the emulated BRAT and a second run starts from its population") {

@@ -7,13 +7,13 @@
 #include <vector>
 
 #include "host/env/walker_task.hpp"
-#include "tests/walker/hold_pose.hpp"
+#include "host/learn/hold_pose.hpp"
 #include "sim/walker/walker_model.hpp"
 
 using gaitlab::host::StepResult;
 using gaitlab::host::OdeWalkerTask;
 using gaitlab::host::WalkerTaskConfig;
-using gaitlab::test::hold_pose;
+using gaitlab::host::hold_pose;
 using gaitlab::sim::WalkerModel;
 
 namespace {

@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace gaitlab::test {
+namespace gaitlab::host {
 
 template <class Observation>  // 24 Gymnasium-layout observations: std::vector<float> or std::array
 std::array<double, 4> hold_pose_action(const Observation& s) {
@@ -28,4 +28,4 @@ inline std::vector<float> hold_pose(const std::vector<float>& s) {
   return {a.begin(), a.end()};
 }
 
-}  // namespace gaitlab::test
+}  // namespace gaitlab::host

@@ -10,7 +10,7 @@
 #include <array>
 #include <optional>
 
-namespace gaitlab::test {
+namespace gaitlab::host {
 
 class GymnasiumHeuristic {
  public:
@@ -99,4 +99,4 @@ class GymnasiumHeuristic {
   KneeTarget supporting_knee_angle_ = KneeTarget::python(0.1);
 };
 
-}  // namespace gaitlab::test
+}  // namespace gaitlab::host
