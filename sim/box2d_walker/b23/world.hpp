@@ -2,9 +2,10 @@
 // A small rigid-body world with Box2D 2.3.10's algorithms, for BipedalWalker-v3's scene only:
 // dynamic bodies with one convex polygon each, joined by revolute joints (motor and limit), on a
 // static ground of two-sided edges. Only body-versus-ground pairs collide (the walker's fixtures
-// have mask 0x1). What it keeps of Box2D, so that a step rounds and orders like b2World::Step:
-// the broad phase's fat AABBs and the order contacts are created and solved in, the
-// edge-versus-polygon manifold and its feature ids for warm starting, the island's integration,
+// have mask 0x1). What it keeps of Box2D, so that a step does what b2World::Step does, in the
+// same order (only the velocity sweeps' algebra is rearranged, island_velocity.cpp): the broad
+// phase's fat AABBs and the order contacts are created and solved in, the edge-versus-polygon
+// manifold and its feature ids for warm starting, the island's integration,
 // the contact solver with its 2-point block solver, 2.3's revolute joint (3x3 block with the
 // limit), the position passes that stop early, sleep, and the time-of-impact pass for a body
 // that tunnels into the ground (toi.cpp). What it drops is what the walker never uses:
