@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
+#include <optional>
 
 #include "host/config/config_error.hpp"
 #include "host/learn/gymnasium_heuristic.hpp"
@@ -12,6 +14,19 @@ namespace gaitlab::host {
 namespace {
 
 constexpr int kObs = 24, kActions = 4;
+
+// evaluate_episodes makes its actors on several workers at once, so a per-episode stream cannot
+// come from a counter in the factory; it comes from the episode's first observation (its terrain
+// and push), which makes it the same whichever worker plays it.
+uint64_t observation_hash(const std::vector<float>& obs) {
+  uint64_t h = 14695981039346656037ull;  // FNV-1a
+  for (float v : obs) {
+    uint32_t bits = 0;
+    std::memcpy(&bits, &v, sizeof bits);
+    h = (h ^ bits) * 1099511628211ull;
+  }
+  return h;
+}
 
 std::array<float, kObs> as_array(const std::vector<float>& obs) {
   std::array<float, kObs> a{};
@@ -40,10 +55,11 @@ ActorFactory walker_baseline(const std::string& name, const EnvSpec& spec, uint6
     return [] { return Actor([](Env& env, const std::vector<float>&) { return env.step(std::vector<float>(kActions, 0.0f)); }); };
   }
   if (name == "random") {
-    return [seed, episode = uint64_t{0}]() mutable -> Actor {
-      return [rng = make_rng(seed, episode++)](Env& env, const std::vector<float>&) mutable {
+    return [seed]() -> Actor {
+      return [seed, rng = std::optional<Rng>()](Env& env, const std::vector<float>& obs) mutable {
+        if (!rng) rng = make_rng(seed, observation_hash(obs));
         std::vector<float> a(kActions);
-        for (float& v : a) v = static_cast<float>(uniform_symmetric(rng));
+        for (float& v : a) v = static_cast<float>(uniform_symmetric(*rng));
         return env.step(a);
       };
     };

@@ -2,7 +2,7 @@
 // What a walker learner must beat (hostd eval --baseline NAME --task walker|walker-ode), on the
 // walkers' 24 observations and 4 torques in [-1, 1]:
 //   zero        no torque: the walker collapses where it stands
-//   random      uniform random torques, seeded per episode
+//   random      uniform random torques, seeded per episode (by seed and the first observation)
 //   hold-pose   the PD controller that holds the initial pose (hold_pose.hpp)
 //   heuristic   Gymnasium's own scripted gait from bipedal_walker.py (gymnasium_heuristic.hpp)
 // Each is a fresh Actor per episode.

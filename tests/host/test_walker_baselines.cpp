@@ -22,7 +22,9 @@ TEST_CASE("the walker baselines fall where a blind policy must, and Gymnasium's 
   CHECK(hold.falls == 6);
   const EvalSummary random_a = eval("random", 3);
   CHECK(random_a.returns != eval("random", 4).returns);  // seeded: another seed, other torques
-  CHECK(random_a.returns == eval("random", 3).returns);
+  // The same episodes whichever worker plays them: on one worker as on two.
+  WorkerPool serial(1);
+  CHECK(random_a.returns == evaluate_episodes(walker, walker_baseline("random", spec, 3), 6, 3, serial).returns);
   CHECK(random_a.max_return < 0.0);
   const EvalSummary heuristic = eval("heuristic", 3);
   CHECK(heuristic.max_return > 300.0);  // on some terrains it crosses to the end
