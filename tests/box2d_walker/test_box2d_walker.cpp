@@ -115,8 +115,8 @@ TEST_CASE("with zero action the hull touches the ground at about step 120, as in
   for (uint64_t seed = 1; seed <= 5; ++seed) {
     const int fall = zero_action_fall_step(seed);
     INFO("seed " << seed << ": hull contact at step " << fall);
-    CHECK(fall >= 112);
-    CHECK(fall <= 127);
+    CHECK(fall >= 115);
+    CHECK(fall <= 125);
   }
   Box2dWalkerModel model;
   model.reset(1);

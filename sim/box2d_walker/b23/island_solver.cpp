@@ -62,7 +62,7 @@ void IslandSolver::setup_contacts(const std::vector<IslandContact>& contacts, fl
       Point& p = c.points[j];
       p.normal_impulse = warm_starting ? dt_ratio * m.points[j].normal_impulse : 0.0f;
       p.tangent_impulse = warm_starting ? dt_ratio * m.points[j].tangent_impulse : 0.0f;
-      p.r_a = p.r_b = Vec2{};
+      p.r_b = Vec2{};
       p.normal_mass = p.tangent_mass = p.velocity_bias = 0.0f;
       c.local_points[j] = m.points[j].local_point;
     }
@@ -103,7 +103,6 @@ void IslandSolver::initialize_velocity_constraints() {
     const Vec2 tangent = cross(normal, 1.0f);
     for (int j = 0; j < c.point_count; ++j) {
       Point& p = c.points[j];
-      p.r_a = world_points[j];  // minus the ground's centre, the origin
       p.r_b = world_points[j] - pb.c;
       const float rn_b = cross(p.r_b, normal);
       const float k_normal = 0.0f + mb + 0.0f + ib * rn_b * rn_b;

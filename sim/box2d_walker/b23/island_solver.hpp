@@ -29,7 +29,7 @@ class IslandSolver {
 
  private:
   struct Point {
-    Vec2 r_a, r_b;
+    Vec2 r_b;  // from the body's centre; the ground's arm is the point itself
     float normal_impulse = 0.0f, tangent_impulse = 0.0f;
     float normal_mass = 0.0f, tangent_mass = 0.0f, velocity_bias = 0.0f;
     float rn = 0.0f, rt = 0.0f;  // cross(r_b, normal), cross(r_b, tangent)

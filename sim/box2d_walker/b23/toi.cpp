@@ -248,31 +248,23 @@ class SeparationFunction {
     }
   }
 
+  // The deepest pair of points along the axis at t (a face keeps its own point, index -1), and
+  // their separation.
   float find_min_separation(int& index_a, int& index_b, float t) const {
     const Transform xa = sweep_transform(sa_, t), xb = sweep_transform(sb_, t);
-    switch (type_) {
-      case Type::kPoints:
-        index_a = support(pa_, mul_t(xa.q, axis_));
-        index_b = support(pb_, mul_t(xb.q, -axis_));
-        return dot(mul(xb, pb_.vertices[index_b]) - mul(xa, pa_.vertices[index_a]), axis_);
-      case Type::kFaceA: {
-        const Vec2 normal = mul(xa.q, axis_);
-        index_a = -1;
-        index_b = support(pb_, mul_t(xb.q, -normal));
-        return dot(mul(xb, pb_.vertices[index_b]) - mul(xa, local_point_), normal);
-      }
-      case Type::kFaceB:
-      default: {
-        const Vec2 normal = mul(xb.q, axis_);
-        index_b = -1;
-        index_a = support(pa_, mul_t(xa.q, -normal));
-        return dot(mul(xa, pa_.vertices[index_a]) - mul(xb, local_point_), normal);
-      }
-    }
+    index_a = type_ == Type::kFaceA ? -1 : support(pa_, mul_t(xa.q, type_ == Type::kFaceB ? -mul(xb.q, axis_) : axis_));
+    index_b = type_ == Type::kFaceB ? -1 : support(pb_, mul_t(xb.q, type_ == Type::kFaceA ? -mul(xa.q, axis_) : -axis_));
+    return separation(xa, xb, index_a, index_b);
   }
 
   float evaluate(int index_a, int index_b, float t) const {
-    const Transform xa = sweep_transform(sa_, t), xb = sweep_transform(sb_, t);
+    return separation(sweep_transform(sa_, t), sweep_transform(sb_, t), index_a, index_b);
+  }
+
+ private:
+  enum class Type { kPoints, kFaceA, kFaceB };
+
+  float separation(const Transform& xa, const Transform& xb, int index_a, int index_b) const {
     switch (type_) {
       case Type::kPoints:
         return dot(mul(xb, pb_.vertices[index_b]) - mul(xa, pa_.vertices[index_a]), axis_);
@@ -284,8 +276,6 @@ class SeparationFunction {
     }
   }
 
- private:
-  enum class Type { kPoints, kFaceA, kFaceB };
   const DistanceProxy& pa_;
   const DistanceProxy& pb_;
   Sweep sa_, sb_;
