@@ -26,10 +26,12 @@ struct ServoGains {
 
 struct HumanoidConfig {
   double dt = 0.001;  // s: one physics tick and one servo update
-  // Per leg joint (hip yaw ... ankle roll), both legs alike. Stiff, as HUBO's harmonic-drive
-  // servos are, and damped near critically for the lightest chain each joint moves; stable at
-  // 1 kHz (the servo is explicit, so kd dt must stay well below the moved inertia).
-  std::array<ServoGains, kLegJoints> gains{{{1500, 15}, {3000, 30}, {3000, 30}, {3000, 30}, {1500, 8}, {1500, 8}}};
+  // Per leg joint (hip yaw ... ankle roll), both legs alike: HUBO's. Stiff, as its harmonic-drive
+  // servos are: with a third of these kp the torso pitched 3-5 deg in 15 cm steps, against the
+  // seed's < 2. kd grows as sqrt(kp), keeping the damping ratio; it stays well below the moved
+  // inertia / dt (the servo is explicit), which with 3x kd set a lifted foot spinning about the
+  // hip yaw. A robot with much lighter links than HUBO's needs softer gains.
+  std::array<ServoGains, kLegJoints> gains{{{1500, 15}, {9000, 52}, {9000, 52}, {9000, 52}, {4500, 14}, {4500, 14}}};
   double friction = 1.0;            // Coulomb coefficient, foot on ground
   double contact_stiffness = 2e5;   // N/m per contact point
   double contact_damping = 2e3;     // N s/m per contact point

@@ -22,6 +22,14 @@ namespace {
 
 HumanoidDescription toy() { return HumanoidDescription::from_urdf(toy_urdf()); }
 
+// The toy's links between joints weigh 0.3-0.5 kg with 0.001 kg m^2: HUBO's stiff default servos
+// would be unstable on them (explicit PD: kd dt must stay well below the moved inertia).
+sim::HumanoidConfig toy_servos() {
+  sim::HumanoidConfig c;
+  c.gains = {{{1500, 15}, {3000, 30}, {3000, 30}, {3000, 30}, {1500, 8}, {1500, 8}}};
+  return c;
+}
+
 size_t index(int side, int joint) { return static_cast<size_t>(sim::kLegJoints * side + joint); }
 
 // Runs the model for `seconds` holding its targets; returns the lowest torso height seen.
@@ -123,7 +131,7 @@ TEST_CASE("joint angles follow README.md's signs and reset places the links by f
 }
 
 TEST_CASE("a standing humanoid stays up for 10 s and its ankle sensors carry its weight", "[humanoid]") {
-  HumanoidModel model(toy());
+  HumanoidModel model(toy(), toy_servos());
   const double z0 = model.torso_pose().translation().z();
   const double lowest = hold(model, 10.0);
   CHECK(lowest > z0 - 0.01);
@@ -149,7 +157,7 @@ TEST_CASE("a standing humanoid stays up for 10 s and its ankle sensors carry its
 }
 
 TEST_CASE("a hard push tips the humanoid over and a light one does not", "[humanoid]") {
-  HumanoidModel light(toy()), hard(toy());
+  HumanoidModel light(toy(), toy_servos()), hard(toy(), toy_servos());
   hold(light, 0.5);
   hold(hard, 0.5);
   for (int t = 0; t < 100; ++t) {  // 0.1 s
@@ -185,7 +193,7 @@ TEST_CASE("servo targets are clamped to the joint limits and non-finite ones ref
 
 TEST_CASE("a humanoid replays bit for bit, on its own thread too", "[humanoid]") {
   auto run = [] {
-    HumanoidModel model(toy());
+    HumanoidModel model(toy(), toy_servos());
     JointVector q{};
     for (int t = 0; t < 1500; ++t) {
       // Sway the hips: both feet load and unload.
