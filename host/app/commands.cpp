@@ -7,6 +7,7 @@
 
 #include "host/app/brat_backends.hpp"
 #include "host/app/emulator_support.hpp"
+#include "host/app/hubo_runs.hpp"
 #include "host/app/tasks.hpp"
 #include "host/app/train_config.hpp"
 #include "host/env/mega_balance.hpp"
@@ -72,6 +73,7 @@ Budget default_budget(const std::string& learner) {
   if (learner == "dqn") b.steps = 3000;
   if (learner == "neat" || learner == "ars") b.generations = 20;
   if (learner == "ddpg") b.steps = 50000;
+  if (learner == "cmac-q") b.episodes = 100;  // trials; a run that converges stops earlier
   return b;
 }
 
@@ -91,6 +93,10 @@ void check_task_fits(const TrainConfig& c) {
     throw ConfigError("--learner " + c.learner + " on --task mega-balance: only dqn so far (" + c.learner +
                       " runs on --task walker)");
   }
+  if (is_hubo_task(c.task) != (c.learner == "cmac-q")) {
+    throw ConfigError(c.learner == "cmac-q" ? "--learner cmac-q trains the HUBO tasks (--task hubo-step or hubo-forward), not --task " + c.task
+                                            : "--task " + c.task + " is learned by cmac-q (seed 000's CMAC Q-learning), not --learner " + c.learner);
+  }
   if (c.task == "brat-walk" && c.learner == "dqn") {
     throw ConfigError("--learner dqn on --task brat-walk: the BRAT's actions are continuous joint angles; use neat, "
                       "ars or ddpg");
@@ -99,6 +105,7 @@ void check_task_fits(const TrainConfig& c) {
 
 // --init-from: the population of a finished NEAT run (the simulated one, usually) starts this run.
 nlohmann::json init_checkpoint(const std::filesystem::path& from, const TrainConfig& config) {
+  if (config.learner == "cmac-q") return init_hubo_checkpoint(from, config);
   const TrainConfig theirs = train_config_from_json(read_run_config(from));
   if (config.learner != "neat" || theirs.learner != "neat") {
     throw ConfigError("--init-from " + from.string() + ": seeds a neat run from a neat run (this run: " +
@@ -153,6 +160,22 @@ void check_resume_flags(const TrainArgs& args, const TrainConfig& run, uint64_t 
   auto value = [&](const nlohmann::json& j) { return j.contains(at) ? excerpt(j.at(at).dump()) : "nothing"; };
   throw ConfigError(prefix + "--config " + excerpt(args.config_file->string()) + " sets " + key + " to " +
                     value(theirs) + ", the run has " + value(ours) + keep);
+}
+
+// What a HUBO run adds to train's summary (docs/hubo-runs.md).
+void print_hubo_summary(const HuboRunSummary& s, const RunDir& run) {
+  std::printf("converged: %s\n", s.converged ? ("at trial " + std::to_string(s.converged_at)).c_str() : "no");
+  for (size_t k = 0; k < s.evaluations.size(); ++k) {
+    const HuboTrialReport& e = s.evaluations[k];
+    std::printf("eval_%zu: %s, %d steps, sway %.3f m, final velocity %.2f m/s, max |roll| %.2f deg, max |pitch| %.2f deg\n",
+                k + 1, e.success ? "walked" : "failed", e.steps, e.sway_m, e.final_velocity_mps, e.max_roll_deg, e.max_pitch_deg);
+  }
+  if (s.eval_episodes > 0) std::printf("trajectories: %s\n", (run.path() / "trajectories").c_str());
+  if (s.figures_error.empty()) {
+    std::printf("figures: %s\n", (run.path() / "figures").c_str());
+  } else {
+    std::fprintf(stderr, "hostd: no figures: %s\n", s.figures_error.c_str());
+  }
 }
 
 // The run's robot and learner loop, from connecting to the final checkpoint.
@@ -283,7 +306,8 @@ int run_train(const TrainArgs& args) {
 
   const auto log = run->read_log();
   std::printf("run: %s\n", run->path().c_str());
-  std::printf("stopped: %s\n", ctx.stop_reason());
+  // Only cmac-q stops on its own, when it has converged.
+  std::printf("stopped: %s\n", *ctx.stop_reason() != '\0' ? ctx.stop_reason() : "converged");
   std::printf("episodes: %zu\n", log.size());
   if (!log.empty()) {
     std::printf("total_steps: %lld\n", static_cast<long long>(log.back().value("total_steps", 0LL)));
@@ -294,6 +318,7 @@ int run_train(const TrainArgs& args) {
   }
   std::printf("policy: %s\n", run->policy_path().c_str());
   if (plotted) std::printf("curve: %s\n", run->curve_path().c_str());
+  if (config.learner == "cmac-q") print_hubo_summary(finish_hubo_run(*run, config, seed, progress), *run);
   return kExitOk;
 }
 
@@ -323,6 +348,14 @@ int run_eval(const EvalArgs& args) {
   const Backend backend =
       resolve_backend({"eval", task, robot, args.connect.port, args.connect.in_process, args.emulate, args.connect.pushes});
 
+  if (backend == Backend::Simulated && learner == "cmac-q") {
+    if (!run_config) throw ConfigError("eval: a cmac-q policy is evaluated beside its run's config.json (" + sibling.string() + ")");
+    if (args.task && *args.task != run_config->task) {
+      throw ConfigError("eval: --task " + *args.task + ", but the policy learned " + run_config->task);
+    }
+    std::printf("%s\n", evaluate_hubo_policy(policy, *run_config, args.episodes).dump().c_str());
+    return kExitOk;
+  }
   if (backend == Backend::Simulated) {
     const EnvFactory factory = simulated_task_factory(task, learner);
     const EnvSpec spec = factory(args.seed)->spec();
@@ -493,7 +526,8 @@ int run_bench(const BenchArgs& args) {
     result = bench_humanoid_steps(args.seconds, args.urdf);
   } else if (args.name == "hubo-trials") {
     require_emulator("bench \"hubo-trials\"");
-    result = bench_hubo_trials(args.task, args.seeds, args.max_trials, args.quiet ? nullptr : stderr);
+    const double step = args.step_length.value_or(args.task == "hubo-forward" ? 0.15 : 0.0);
+    result = bench_hubo_trials(args.task, step, args.seeds, args.max_trials, args.quiet ? nullptr : stderr);
   } else if (args.name == "neat-xor") {
     result = bench_neat_xor(args.seeds, std::max(1, args.threads));
   } else if (args.name == "ars-walker") {

@@ -72,6 +72,7 @@ struct BenchArgs {
   std::optional<std::filesystem::path> urdf;       // humanoid-steps: another robot's description
   std::string task = "hubo-step";                   // hubo-trials
   int max_trials = 100;                             // hubo-trials: per seed
+  std::optional<double> step_length;                // hubo-trials: hubo-forward's step (m); default 0.15
 };
 
 struct CompareArgs {

@@ -4,6 +4,7 @@
 // reached only by a path that forgot to; they must still never pretend to work.
 #include "host/app/brat_backends.hpp"
 #include "host/app/emulator_support.hpp"
+#include "host/app/hubo_runs.hpp"
 #include "host/app/inprocess_transport.hpp"
 #include "host/app/tasks.hpp"
 #include "host/config/config_error.hpp"
@@ -46,12 +47,41 @@ nlohmann::json bench_humanoid_steps(double seconds, const std::optional<std::fil
   return {};
 }
 
-nlohmann::json bench_hubo_trials(const std::string& task, int seeds, int max_trials, FILE* progress) {
+nlohmann::json bench_hubo_trials(const std::string& task, double step_length_m, int seeds, int max_trials, FILE* progress) {
   (void)task;
+  (void)step_length_m;
   (void)seeds;
   (void)max_trials;
   (void)progress;
   require_emulator("bench \"hubo-trials\"");
+  return {};
+}
+
+void train_hubo(const TrainConfig& config, uint64_t seed, TrainContext& ctx, const nlohmann::json* resume_from) {
+  (void)seed;
+  (void)ctx;
+  (void)resume_from;
+  require_emulator("task \"" + config.task + "\"");
+}
+
+nlohmann::json init_hubo_checkpoint(const std::filesystem::path& from, const TrainConfig& config) {
+  (void)from;
+  require_emulator("task \"" + config.task + "\"");
+  return {};
+}
+
+nlohmann::json evaluate_hubo_policy(const nlohmann::json& policy, const TrainConfig& config, int episodes) {
+  (void)policy;
+  (void)episodes;
+  require_emulator("task \"" + config.task + "\"");
+  return {};
+}
+
+HuboRunSummary finish_hubo_run(const RunDir& run, const TrainConfig& config, uint64_t seed, FILE* progress) {
+  (void)run;
+  (void)seed;
+  (void)progress;
+  require_emulator("task \"" + config.task + "\"");
   return {};
 }
 

@@ -161,6 +161,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench_cmd->add_option("--seeds", bench.seeds, "neat-xor, hubo-trials: seeds 1..N")->check(CLI::Range(1, 1000))->capture_default_str();
   bench_cmd->add_option("--task", bench.task, "hubo-trials: the HUBO task")->capture_default_str();
+  bench_cmd->add_option("--step-length", bench.step_length, "hubo-trials: hubo-forward's step length, m (default 0.15)")
+      ->check(finite_number(0.0, false, 0.3));
   bench_cmd->add_option("--max-trials", bench.max_trials, "hubo-trials: trials per seed before giving up")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();

@@ -6,18 +6,17 @@
 
 #include "host/config/config_error.hpp"
 #include "host/env/discretised_env.hpp"
-#include "host/env/hubo_task.hpp"
+#include "host/app/hubo_runs.hpp"
 #include "host/env/walker_task.hpp"
 #include "host/learn/bench.hpp"
-#include "host/learn/cmac_q.hpp"
 #include "sim/humanoid/humanoid_model.hpp"
 #include "sim/box2d_walker/b23/lanes.hpp"
 
 namespace gaitlab::host {
 
 EnvFactory simulated_task_factory(const std::string& task, const std::string& learner) {
-  if (!is_simulated_task(task)) {
-    throw ConfigError("task " + task + " runs on a robot or its emulator, not in-process");
+  if (!is_walker_task(task)) {
+    throw ConfigError("task " + task + " has no env factory: it runs on a robot or its emulator, or (hubo-*) with cmac-q");
   }
   const EnvFactory walker = task == "walker" ? walker_factory() : ode_walker_factory();
   if (learner == "dqn") return discretised_factory(walker, kWalkerDqnLevels);
@@ -26,6 +25,10 @@ EnvFactory simulated_task_factory(const std::string& task, const std::string& le
 
 void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx, int threads,
                      const nlohmann::json* resume_from) {
+  if (config.learner == "cmac-q") {
+    train_hubo(config, seed, ctx, resume_from);
+    return;
+  }
   const EnvFactory factory = simulated_task_factory(config.task, config.learner);
   if (config.learner == "neat") train_neat(factory, config.neat, seed, ctx, threads, resume_from);
   if (config.learner == "ars") train_ars(factory, config.ars, seed, ctx, threads, resume_from);
@@ -97,62 +100,6 @@ nlohmann::json bench_humanoid_steps(double seconds, const std::optional<std::fil
           {"wall_s", wall},
           {"simulated_s_per_wall_s", model.time() / wall},
           {"fell", model.torso_contact()}};
-}
-
-nlohmann::json bench_hubo_trials(const std::string& task, int seeds, int max_trials, FILE* progress) {
-  if (task != "hubo-step") {
-    throw ConfigError("bench hubo-trials: --task " + task + " is not built yet (hubo-step is; hubo-forward comes next)");
-  }
-  if (seeds < 1) throw ConfigError("bench hubo-trials: --seeds " + std::to_string(seeds) + " must be >= 1");
-  const auto t0 = std::chrono::steady_clock::now();
-  HuboStepTask env;
-  CmacQConfig config;  // seed 000, Table 5: update rate 0.2, learning rate 0.8, initial epsilon 0.2
-  config.actions = env.sway_grid();
-  // The seed leaves these open. A trial explores one sway throughout, since a 20-step trial with
-  // a random sway at each step almost never survives, and epsilon only decays on successes. The
-  // tiles are coarse, because the sway that works hardly depends on the state.
-  config.explore_per_trial = true;
-  config.resolution = 2;
-  constexpr int kConfirm = 3;
-  std::vector<int> trials;
-  std::vector<double> sway, roll_after;
-  int converged = 0;
-  for (int s = 1; s <= seeds; ++s) {
-    const CmacTrials r = train_cmac_trials(env, config, static_cast<uint64_t>(s), max_trials, kConfirm);
-    converged += r.converged ? 1 : 0;
-    trials.push_back(r.converged ? r.converged_at : max_trials);
-    sway.push_back(r.greedy_action);
-    // The greedy choice walked once more, for its posture: the worst roll after the first step.
-    const auto chosen = std::find(config.actions.begin(), config.actions.end(), r.greedy_action);
-    const int a = static_cast<int>(chosen - config.actions.begin());
-    env.reset();
-    double worst = 0.0;
-    for (int k = 0;; ++k) {
-      const StepResult sr = env.step(a);
-      if (k > 0) worst = std::max(worst, env.last_step_max_roll_deg());
-      if (sr.terminated || sr.truncated) break;
-    }
-    roll_after.push_back(worst);
-    if (progress != nullptr) {
-      std::fprintf(progress, "hostd bench hubo-trials: seed %d: %s at trial %d, sway %.3f m, max |roll| %.2f deg\n", s,
-                   r.converged ? "converged" : "not converged", trials.back(), r.greedy_action, worst);
-    }
-  }
-  std::vector<int> sorted = trials;
-  std::sort(sorted.begin(), sorted.end());
-  const size_t m = sorted.size() / 2;
-  const double median = sorted.size() % 2 == 1 ? sorted[m] : 0.5 * (sorted[m - 1] + sorted[m]);
-  return {{"bench", "hubo-trials"},
-          {"task", task},
-          {"seeds", seeds},
-          {"max_trials", max_trials},
-          {"converged", converged},
-          {"trials_to_converge", trials},
-          {"trials_median", median},
-          {"trials_worst", sorted.back()},
-          {"converged_sway", sway},
-          {"max_abs_roll_deg_after", roll_after},
-          {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
 }
 
 }  // namespace gaitlab::host

@@ -16,7 +16,7 @@ namespace gaitlab::host {
 // actions (discretised_env.hpp).
 constexpr int kWalkerDqnLevels = 3;
 
-inline bool is_simulated_task(const std::string& task) { return is_walker_task(task); }
+inline bool is_simulated_task(const std::string& task) { return is_walker_task(task) || is_hubo_task(task); }
 
 // These need the emulator: in a hostd built without it (the Pi build, emulator_support.hpp) they
 // throw ConfigError naming the task.
@@ -26,7 +26,8 @@ inline bool is_simulated_task(const std::string& task) { return is_walker_task(t
 EnvFactory simulated_task_factory(const std::string& task, const std::string& learner);
 
 // Runs config.learner's training loop on config.task's simulated envs (threads: parallel
-// evaluations of neat and ars), resuming from `resume_from` when given.
+// evaluations of neat and ars; cmac-q on the HUBO tasks runs on one), resuming from `resume_from`
+// when given.
 void train_simulated(const TrainConfig& config, uint64_t seed, TrainContext& ctx, int threads,
                      const nlohmann::json* resume_from = nullptr);
 
@@ -41,13 +42,5 @@ nlohmann::json bench_simulated_steps(double seconds);
 // "simulated_s":..,"wall_s":..}.
 nlohmann::json bench_humanoid_steps(double seconds, const std::optional<std::filesystem::path>& urdf);
 
-// `hostd bench hubo-trials --task hubo-step --seeds N`: seed 000's coronal learning, trained from
-// scratch for seeds 1..N with the seed's Table 5 (alpha 0.2, gamma 0.8, epsilon 0.2), exploring a
-// trial at a time over coarse tiles (tasks.cpp says why). A trial is
-// one walking attempt of up to 20 steps in place; converged when epsilon has reached 0 and the 3
-// trials after it walked all 20 steps. {"bench":"hubo-trials","task","seeds","converged",
-// "trials_to_converge":[..],"trials_median","trials_worst","converged_sway":[..],
-// "max_abs_roll_deg_after":[..],"wall_s"}; an unconverged seed counts as max_trials.
-nlohmann::json bench_hubo_trials(const std::string& task, int seeds, int max_trials, FILE* progress);
 
 }  // namespace gaitlab::host

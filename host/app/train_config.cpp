@@ -1,6 +1,8 @@
 #include "host/app/train_config.hpp"
 
 #include <algorithm>
+
+#include "host/learn/cmac_q.hpp"
 #include "host/config/config_error.hpp"
 #include "host/config/json_file.hpp"
 
@@ -52,11 +54,18 @@ TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>&
   if (j.contains("ddpg")) c.ddpg = ddpg_config_from_json(j["ddpg"], c.ddpg);
   if (j.contains("robot")) c.robot = j["robot"].get<std::string>();
   if (task == "mega-balance") c.mega_balance = mega_balance_preset(c.preset);
+  if (task == "hubo-forward") c.hubo.step_length_m = 0.15;
+  if (is_hubo_task(task) && j.contains("task")) c.hubo = hubo_task_config_from_json(j["task"], c.hubo);
+  // The preset follows the step length (the seed's Table 6 or 7), so it is resolved after the task.
+  if (learner == "cmac-q") c.cmac_q = cmac_q_preset(c.preset, task, c.hubo.step_length_m);
+  if (j.contains("cmac-q")) c.cmac_q = cmac_q_config_from_json(j["cmac-q"], c.cmac_q);
   if (j.contains("task")) {
     if (task == "mega-balance") {
       c.mega_balance = mega_balance_config_from_json(j["task"], c.mega_balance);
     } else if (task == "brat-walk") {
       c.brat_walk = brat_walk_config_from_json(j["task"], c.brat_walk);
+    } else if (is_hubo_task(task)) {
+      // read above, before the preset
     } else {
       throw ConfigError("config.task: task " + task + " has no settings (value " + excerpt(j["task"].dump()) + ")");
     }
@@ -69,6 +78,7 @@ TrainConfig from_json(const nlohmann::json& j, const std::optional<std::string>&
 std::string default_preset(const std::string& learner, const std::string& task) {
   if (learner == "dqn") return is_walker_task(task) ? "walker" : "seed002";
   if (learner == "neat") return "seed004";
+  if (learner == "cmac-q") return "seed000";
   return "walker";
 }
 
@@ -88,6 +98,8 @@ nlohmann::json to_json(const TrainConfig& c) {
   nlohmann::json j = {{"robot", c.robot}, {"task_name", c.task}, {"learner", c.learner}, {"preset", c.preset}};
   if (c.task == "mega-balance") j["task"] = to_json(c.mega_balance);
   if (c.task == "brat-walk") j["task"] = to_json(c.brat_walk);
+  if (is_hubo_task(c.task)) j["task"] = to_json(c.hubo);
+  if (c.learner == "cmac-q") j["cmac-q"] = to_json(c.cmac_q);
   if (c.learner == "dqn") j["dqn"] = to_json(c.dqn);
   if (c.learner == "neat") j["neat"] = to_json(c.neat);
   if (c.learner == "ars") j["ars"] = to_json(c.ars);

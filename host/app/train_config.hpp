@@ -8,8 +8,10 @@
 #include <string>
 
 #include "host/env/brat_walk.hpp"
+#include "host/env/hubo_task.hpp"
 #include "host/env/mega_balance.hpp"
 #include "host/learn/ars.hpp"
+#include "host/learn/cmac_q.hpp"
 #include "host/learn/ddpg.hpp"
 #include "host/learn/dqn.hpp"
 #include "host/learn/neat.hpp"
@@ -18,10 +20,12 @@ namespace gaitlab::host {
 
 // Tasks and learners hostd knows, in the order --help lists them.
 inline const std::vector<std::string> kRobots = {"mega", "brat"};
-inline const std::vector<std::string> kTasks = {"mega-balance", "walker", "walker-ode", "brat-walk"};
+inline const std::vector<std::string> kTasks = {"mega-balance", "walker", "walker-ode", "brat-walk", "hubo-step", "hubo-forward"};
 // "walker": BipedalWalker-v3 on Box2D; "walker-ode": our gentler ODE model of it (host/env/walker_task.hpp).
 inline bool is_walker_task(const std::string& task) { return task == "walker" || task == "walker-ode"; }
-inline const std::vector<std::string> kLearners = {"dqn", "neat", "ars", "ddpg"};
+// "hubo-step", "hubo-forward": seed 000 on HUBO in ODE (host/env/hubo_task.hpp), learner cmac-q only.
+inline bool is_hubo_task(const std::string& task) { return task == "hubo-step" || task == "hubo-forward"; }
+inline const std::vector<std::string> kLearners = {"dqn", "neat", "ars", "ddpg", "cmac-q"};
 inline const std::vector<std::string> kBenchmarks = {"dqn-update", "walker-steps", "neat-xor", "ars-walker",
                                                      "humanoid-steps", "hubo-trials"};
 
@@ -36,9 +40,11 @@ struct TrainConfig {
   NeatConfig neat;
   ArsConfig ars;
   DdpgConfig ddpg;
+  HuboTaskConfig hubo;  // hubo-forward's step_length_m defaults to 0.15
+  CmacQConfig cmac_q;
 };
 
-// dqn: seed002 (walker on the walker), neat: seed004, ars: walker, ddpg: walker.
+// dqn: seed002 (walker on the walker), neat: seed004, ars: walker, ddpg: walker, cmac-q: seed000.
 std::string default_preset(const std::string& learner, const std::string& task);
 
 // Reads a config file: {"preset": "...", "task": {...mega-balance...}, "<learner>": {...}} for the

@@ -1,5 +1,7 @@
 #include "host/env/hubo_task.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -10,71 +12,109 @@ namespace gaitlab::host {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / M_PI;
+// The centre of mass's acceleration is the change of its velocity over this many ticks: one
+// tick's difference carries every contact impact.
+constexpr int kAccelerationTicks = 20;
 
-std::vector<double> default_sway_grid() {
+std::vector<double> grid(double step, int count) {
   std::vector<double> g;
-  for (int k = 0; k <= 20; ++k) g.push_back(0.005 * k);
+  for (int k = 0; k <= count; ++k) g.push_back(step * k);
   return g;
+}
+
+void check(const HuboTaskConfig& c) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("hubo: " + what); };
+  if (c.steps_per_trial < 1) fail("steps_per_trial " + std::to_string(c.steps_per_trial) + " must be >= 1");
+  if (!(c.roll_bound_deg > 0.0)) fail("roll_bound_deg " + std::to_string(c.roll_bound_deg) + " must be > 0");
+  if (!(c.pitch_bound_deg > 0.0)) fail("pitch_bound_deg " + std::to_string(c.pitch_bound_deg) + " must be > 0");
+  if (!(c.settle_s >= 0.0)) fail("settle_s " + std::to_string(c.settle_s) + " must be >= 0");
+  if (c.trajectory_every_ticks < 1) fail("trajectory_every_ticks " + std::to_string(c.trajectory_every_ticks) + " must be >= 1");
 }
 
 }  // namespace
 
-HuboStepTask::HuboStepTask(const HuboTaskConfig& config)
-    : config_(config), grid_(config.sway_grid.empty() ? default_sway_grid() : config.sway_grid) {
-  if (config_.steps_per_trial < 1) {
-    throw std::invalid_argument("hubo-step: steps_per_trial " + std::to_string(config_.steps_per_trial) + " must be >= 1");
-  }
-  if (!(config_.roll_bound_deg > 0.0)) {
-    throw std::invalid_argument("hubo-step: roll_bound_deg " + std::to_string(config_.roll_bound_deg) + " must be > 0");
-  }
-  if (!(config_.settle_s >= 0.0)) throw std::invalid_argument("hubo-step: settle_s " + std::to_string(config_.settle_s) + " must be >= 0");
+HuboWalk::HuboWalk(const HuboTaskConfig& config)
+    : config_(config),
+      sways_(config.sway_grid.empty() ? grid(0.005, 20) : config.sway_grid),
+      velocities_(config.velocity_grid.empty() ? grid(0.05, 12) : config.velocity_grid) {
+  check(config_);
   description_ = std::make_unique<sim::HumanoidDescription>(
       sim::HumanoidDescription::from_urdf_file(std::string(GAITLAB_HUMANOID_MODELS_DIR) + "/hubo.urdf"));
   model_ = std::make_unique<sim::HumanoidModel>(*description_);
-  spec_ = {"hubo-step", 2, static_cast<int>(grid_.size()), 0, 0.0};
 }
 
-HuboStepTask::~HuboStepTask() = default;
+HuboWalk::~HuboWalk() = default;
 
-std::vector<float> HuboStepTask::observe() const {
+HuboStates HuboWalk::observe() const {
   // The next step's support foot: the pattern alternates, and steps from the left first.
   const bool left_next = controller_->pattern().steps() == 0 || controller_->pattern().support() == sim::gait::Side::kRight;
   const int support = left_next ? 0 : 1;
   const double mirror = left_next ? 1.0 : -1.0;
-  const double y = model_->torso_pose().translation().y() - model_->sole_pose(support).translation().y();
+  const Eigen::Vector3d sole = model_->sole_pose(support).translation();
+  const double y = model_->torso_pose().translation().y() - sole.y();
   const double ydot = model_->torso_velocity().y();
-  return {static_cast<float>(mirror * y), static_cast<float>(mirror * ydot)};
+  const double x = model_->center_of_mass().x() - sole.x();
+  return {{mirror * y, mirror * ydot}, {x, com_velocity_x_, com_acceleration_x_}};
 }
 
-std::vector<float> HuboStepTask::reset() {
+HuboStates HuboWalk::reset(const TickObserver& observe_tick) {
   model_->reset();
   sim::gait::WalkParams walk;
-  walk.step_length_m = 0.0;
+  walk.step_length_m = config_.step_length_m;
   walk.torso_height_m = config_.torso_height_m;
   walk.foot_spacing_m = description_->leg_geometry().hip_offset_y;
   controller_ = std::make_unique<sim::WalkingController>(*model_, walk);
-  controller_->settle(config_.settle_s);
+  sim::WalkingController::TickObserver tick;
+  if (observe_tick) tick = [&](const sim::HumanoidModel& m, const sim::gait::PatternSample& p) { observe_tick(m, p, 0); };
+  controller_->settle(config_.settle_s, tick);
   steps_ = 0;
   running_ = true;
-  last_roll_deg_ = 0.0;
+  com_velocity_x_ = model_->center_of_mass_velocity().x();
+  com_acceleration_x_ = 0.0;
   return observe();
 }
 
-StepResult HuboStepTask::step(int action) {
-  if (action < 0 || action >= spec_.action_count) {
-    throw std::out_of_range("hubo-step: action " + std::to_string(action) + " is not in 0.." + std::to_string(spec_.action_count - 1));
-  }
-  if (!running_) throw std::logic_error("hubo-step: step() before reset() or after the trial ended");
-  const sim::StepOutcome o = controller_->step(0.0, sway(action));
+HuboStepReport HuboWalk::step(double final_velocity, double sway, const TickObserver& observe_tick) {
+  if (!running_) throw std::logic_error("hubo: step() before reset() or after the trial ended");
+  const int support = controller_->pattern().steps() == 0 || controller_->pattern().support() == sim::gait::Side::kRight ? 0 : 1;
+  const double support_x = model_->sole_pose(support).translation().x();
+  const double roll_bound = config_.roll_bound_deg / kRadToDeg, pitch_bound = config_.pitch_bound_deg / kRadToDeg;
+  HuboStepReport r;
+  const int step_index = steps_ + 1;
+  std::array<double, kAccelerationTicks> past{};  // the CoM's x velocity, the last ticks, as a ring
+  past.fill(com_velocity_x_);
+  int tick_count = 0;
+  const double dt = model_->config().dt;
+  auto tick = [&](const sim::HumanoidModel& m, const sim::gait::PatternSample& p) {
+    const sim::ImuReading imu = m.imu();
+    if (r.failure == HuboFailure::kNone) {
+      // Both bounds are checked at every tick (the seed: "at all times"); the first crossed is blamed.
+      if (m.torso_contact() || std::abs(imu.pitch) > pitch_bound) {
+        r.failure = HuboFailure::kFall;
+      } else if (std::abs(imu.roll) > roll_bound) {
+        r.failure = HuboFailure::kRoll;
+      }
+    }
+    const double vx = m.center_of_mass_velocity().x();
+    double& oldest = past[static_cast<size_t>(tick_count % kAccelerationTicks)];
+    com_acceleration_x_ = (vx - oldest) / (kAccelerationTicks * dt);
+    oldest = vx;
+    com_velocity_x_ = vx;
+    ++tick_count;
+    if (observe_tick) observe_tick(m, p, step_index);
+  };
+  const sim::StepOutcome o = controller_->step(final_velocity, sway, tick);
   ++steps_;
-  last_roll_deg_ = o.max_abs_roll * kRadToDeg;
-  StepResult r;
-  r.obs = observe();
-  r.fell = o.torso_contact || last_roll_deg_ > config_.roll_bound_deg;
-  r.terminated = r.fell;
-  r.reward = r.fell ? config_.reward_failure : 0.0;
-  r.truncated = !r.terminated && steps_ >= config_.steps_per_trial;
-  if (r.terminated || r.truncated) running_ = false;
+  r.max_roll_deg = o.max_abs_roll * kRadToDeg;
+  r.max_pitch_deg = o.max_abs_pitch * kRadToDeg;
+  r.placement_error_m = std::abs(model_->sole_pose(1 - support).translation().x() - support_x - config_.step_length_m);
+  r.coronal_reward = r.failure == HuboFailure::kRoll ? config_.reward_failure : 0.0;
+  r.sagittal_reward = r.failure == HuboFailure::kFall ? config_.reward_fall
+                                                       : std::max(0.0, 1.0 - r.max_pitch_deg / config_.pitch_bound_deg);
+  r.trial_over = r.failure != HuboFailure::kNone || steps_ >= config_.steps_per_trial;
+  r.success = r.trial_over && r.failure == HuboFailure::kNone;
+  r.next = observe();
+  if (r.trial_over) running_ = false;
   return r;
 }
 

@@ -1,62 +1,90 @@
 #pragma once
-// Task `hubo-step`: seed 000's coronal learning problem on HUBO (sim/humanoid). One Env step is
-// one walking step: the action picks the sway amplitude Y from a grid, the controller walks the
-// step in place, and the observation is the next decision's state, (y, ydot) of the torso
-// relative to the next support foot, mirrored so that both feet read alike. The reward is 0 while
-// the torso's roll stays inside the bound and reward_failure (the seed's R) when it leaves it or
-// the torso touches the ground, which ends the trial; steps_per_trial steps without a failure end
-// it as a success (truncated). A trial starts from a fresh robot, lowered into the walking posture.
+// Seed 000's learning problems on HUBO (sim/humanoid): one step of the walk is one decision.
+//
+// HuboWalk walks HUBO step by step with the seed's pattern: each step takes the two numbers the
+// learners pick, the cubic's final velocity (sagittal) and the sway amplitude (coronal), and
+// reports what each plane's agent learns from:
+//   - coronal: the state (y, ydot) of the torso relative to the next support foot, mirrored so
+//     that both feet read alike; reward 0 while the torso's roll stays inside +-roll_bound_deg,
+//     reward_failure (the seed's R) when it leaves it.
+//   - sagittal: the state (x, xdot, xddot) of the centre of mass relative to the next support
+//     foot (the seed's Table 2); reward reward_fall on a fall (the torso's pitch beyond
+//     pitch_bound_deg or the torso on the ground), otherwise 1 - max |pitch| / pitch_bound_deg:
+//     positive, larger the more upright the torso stayed (the seed's Table 4).
+// A failure of either kind ends the trial; steps_per_trial steps without one make it a success.
+// Each failure is blamed on the plane whose bound was crossed first. A trial starts from a fresh
+// robot, lowered into the walking posture. Task `hubo-step` is step_length_m 0 (stepping in place,
+// the sagittal number fixed at 0); `hubo-forward` is 0.15 or 0.20 m steps.
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
-#include "host/env/env.hpp"
+#include "host/env/hubo_task_config.hpp"
 
 namespace gaitlab::sim {
 class HumanoidModel;
 class WalkingController;
 struct HumanoidDescription;
+namespace gait {
+struct PatternSample;
+}
 }  // namespace gaitlab::sim
 
 namespace gaitlab::host {
 
-struct HuboTaskConfig {
-  int steps_per_trial = 20;
-  double torso_height_m = 0.74;   // the walking posture: torso origin above the ground
-  double roll_bound_deg = 5.0;    // Theta_l = -Theta_u: the failure bound on the torso's roll
-  double reward_failure = -1.0;   // R
-  double settle_s = 1.0;          // lowering into the posture before the first step
-  std::vector<double> sway_grid;  // the action grid, m; empty: 0, 0.005, ..., 0.100
+
+struct HuboStates {
+  std::vector<double> coronal;   // y, ydot
+  std::vector<double> sagittal;  // x, xdot, xddot
 };
 
-class HuboStepTask : public Env {
+enum class HuboFailure { kNone, kRoll, kFall };
+
+struct HuboStepReport {
+  HuboStates next;                 // the next decision's states
+  double max_roll_deg = 0.0, max_pitch_deg = 0.0;  // this step's largest |roll|, |pitch|
+  HuboFailure failure = HuboFailure::kNone;        // the first bound this step crossed
+  double coronal_reward = 0.0, sagittal_reward = 0.0;
+  double placement_error_m = 0.0;  // |the step the feet made - L|, sole to sole
+  bool trial_over = false;         // failed, or the last step of the trial
+  bool success = false;            // the trial's last step, without a failure
+};
+
+class HuboWalk {
  public:
+  // Called after every physics tick with the pattern's sample and the step (0 while settling).
+  using TickObserver = std::function<void(const sim::HumanoidModel&, const sim::gait::PatternSample&, int step)>;
+
   // Loads HUBO's description (sim/humanoid/models/hubo.urdf). Throws std::invalid_argument naming
   // a bad config value.
-  explicit HuboStepTask(const HuboTaskConfig& config = {});
-  ~HuboStepTask() override;
-  const EnvSpec& spec() const override { return spec_; }
-  std::vector<float> reset() override;
-  using Env::step;
-  StepResult step(int action) override;
+  explicit HuboWalk(const HuboTaskConfig& config = {});
+  ~HuboWalk();
 
-  double sway(int action) const { return grid_.at(static_cast<size_t>(action)); }
-  const std::vector<double>& sway_grid() const { return grid_; }
+  HuboStates reset(const TickObserver& observe = {});
+  // One walking step; throws std::logic_error before reset() or after the trial ended.
+  HuboStepReport step(double final_velocity, double sway, const TickObserver& observe = {});
+
+  const HuboTaskConfig& config() const { return config_; }
+  const std::vector<double>& sway_grid() const { return sways_; }
+  const std::vector<double>& velocity_grid() const { return velocities_; }
   const sim::HumanoidModel& model() const { return *model_; }
-  double last_step_max_roll_deg() const { return last_roll_deg_; }
+  const sim::HumanoidDescription& description() const { return *description_; }
+  int steps() const { return steps_; }
 
  private:
-  std::vector<float> observe() const;
+  HuboStates observe() const;
+  sim::WalkingController& controller() { return *controller_; }
 
   HuboTaskConfig config_;
-  EnvSpec spec_;
-  std::vector<double> grid_;
+  std::vector<double> sways_, velocities_;
   std::unique_ptr<sim::HumanoidDescription> description_;
   std::unique_ptr<sim::HumanoidModel> model_;
   std::unique_ptr<sim::WalkingController> controller_;
   int steps_ = 0;
   bool running_ = false;
-  double last_roll_deg_ = 0.0;
+  double com_velocity_x_ = 0.0, com_acceleration_x_ = 0.0;  // smoothed, for the sagittal state
 };
 
 }  // namespace gaitlab::host

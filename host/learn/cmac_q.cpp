@@ -1,5 +1,8 @@
 #include "host/learn/cmac_q.hpp"
 
+#include "host/config/config_error.hpp"
+#include "host/config/config_fields.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -12,7 +15,47 @@ void require(bool ok, const std::string& what, double value, const std::string& 
   if (!ok) throw std::invalid_argument(what + " " + std::to_string(value) + " " + must);
 }
 
+const ConfigFields<CmacQConfig>& cmac_q_fields() {
+  using namespace config_range;
+  static const ConfigFields<CmacQConfig> fields =
+      ConfigFields<CmacQConfig>("cmac-q")
+          .number("alpha", &CmacQConfig::alpha, unit_open_left, "is not in (0, 1]")
+          .number("gamma", &CmacQConfig::gamma, unit_closed, "is not in [0, 1]")
+          .number("epsilon", &CmacQConfig::epsilon, unit_closed, "is not in [0, 1]")
+          .number("epsilon_decay", &CmacQConfig::epsilon_decay, unit_closed, "is not in [0, 1]")
+          .number("epsilon_floor", &CmacQConfig::epsilon_floor, non_negative, "is not >= 0")
+          .integer("tilings", &CmacQConfig::tilings, 1, 64)
+          .integer("resolution", &CmacQConfig::resolution, 1, 64)
+          .boolean("explore_per_trial", &CmacQConfig::explore_per_trial);
+  return fields;
+}
+
 }  // namespace
+
+CmacQConfig cmac_q_preset(const std::string& name, const std::string& task, double step_length_m) {
+  if (name != "seed000") throw ConfigError("cmac-q.preset: \"" + name + "\" is not a known preset (known: seed000)");
+  CmacQConfig c;
+  c.alpha = 0.2;
+  c.explore_per_trial = true;
+  // The working choice hardly depends on the state: coarse tiles generalise it at once.
+  c.resolution = 2;
+  if (task == "hubo-step") {
+    c.gamma = 0.8;  // Table 5
+    c.epsilon = 0.2;
+  } else {
+    c.gamma = step_length_m < 0.175 ? 0.7 : 0.8;  // Table 6 (15 cm) or 7 (20 cm)
+    c.epsilon = 0.1;
+    // Coarser still: a first step that dooms the third must learn it from the backup, and that
+    // reaches it only through tiles the steps share. At resolution 2 the first step's state has
+    // tiles of its own, and 15 cm took 22-23 trials on seeds 1-2 instead of 7.
+    c.resolution = 1;
+  }
+  return c;
+}
+
+CmacQConfig cmac_q_config_from_json(const nlohmann::json& j, CmacQConfig base) { return cmac_q_fields().apply(j, base); }
+
+nlohmann::json to_json(const CmacQConfig& c) { return cmac_q_fields().to_json(c); }
 
 TileCoder::TileCoder(int dims, int tilings, int resolution) : dims_(dims), tilings_(tilings), resolution_(resolution) {
   require(dims >= 1, "cmac: state dimensions", dims, "must be >= 1");
@@ -78,6 +121,15 @@ std::vector<double> RunningMaxScaler::scale(const std::vector<double>& x) {
     if (std::isfinite(x[i])) max_[i] = std::max(max_[i], std::abs(x[i]));
     out[i] = std::isfinite(x[i]) ? x[i] / max_[i] : 0.0;
   }
+  return out;
+}
+
+std::vector<double> RunningMaxScaler::scaled(const std::vector<double>& x) const {
+  if (x.size() != max_.size()) {
+    throw std::invalid_argument("cmac: state has " + std::to_string(x.size()) + " components, not " + std::to_string(max_.size()));
+  }
+  std::vector<double> out(x.size());
+  for (size_t i = 0; i < x.size(); ++i) out[i] = std::isfinite(x[i]) ? std::clamp(x[i] / max_[i], -1.0, 1.0) : 0.0;
   return out;
 }
 
@@ -164,56 +216,99 @@ void CmacQ::restore(const nlohmann::json& state) {
   epsilon_ = state.at("epsilon").get<double>();
 }
 
+CmacPlaneAgent::CmacPlaneAgent(const CmacQConfig& config, int state_dims)
+    : agent_(config, state_dims), scaler_(state_dims, 0.1) {}
+
+void CmacPlaneAgent::begin_trial(Rng& rng) {
+  held_ = -1;
+  last_action_ = -1;
+  const CmacQConfig& c = agent_.config();
+  if (c.explore_per_trial && agent_.epsilon() > 0.0 && uniform01(rng) < agent_.epsilon()) {
+    held_ = static_cast<int>(uniform_index(rng, agent_.action_count()));
+  }
+}
+
+int CmacPlaneAgent::decide(const std::vector<double>& state, Rng& rng) {
+  last_state_ = scaler_.scale(state);
+  if (agent_.config().explore_per_trial) {
+    last_action_ = held_ >= 0 ? held_ : agent_.greedy(last_state_);
+  } else {
+    last_action_ = agent_.act(last_state_, rng);
+  }
+  return last_action_;
+}
+
+void CmacPlaneAgent::learn(double reward, const std::vector<double>& next_state, bool terminal) {
+  if (last_action_ < 0) throw std::logic_error("cmac-q: learn() without a decision to learn from");
+  agent_.update(last_state_, last_action_, reward, scaler_.scale(next_state), terminal);
+}
+
+int CmacPlaneAgent::greedy(const std::vector<double>& state) const {
+  return agent_.greedy(scaler_.scaled(state));
+}
+
+nlohmann::json CmacPlaneAgent::checkpoint() const {
+  nlohmann::json j = agent_.checkpoint();
+  j["state_maxima"] = scaler_.to_json();
+  return j;
+}
+
+void CmacPlaneAgent::restore(const nlohmann::json& state) {
+  agent_.restore(state);
+  scaler_.restore(state.at("state_maxima"));
+}
+
+bool ConvergenceTracker::record(int trial, bool success, bool epsilon_zero) {
+  if (zero_at_ > 0) {
+    confirmed_ = success ? confirmed_ + 1 : 0;
+    if (!success) zero_at_ = epsilon_zero ? trial : 0;
+  } else if (epsilon_zero) {
+    zero_at_ = trial;
+    confirmed_ = 0;
+  }
+  return converged();
+}
+
+void ConvergenceTracker::restore(const nlohmann::json& j) {
+  zero_at_ = j.at("zero_at").get<int>();
+  confirmed_ = j.at("confirmed").get<int>();
+}
+
 CmacTrials train_cmac_trials(Env& env, const CmacQConfig& config, uint64_t seed, int max_trials, int confirm) {
   const EnvSpec spec = env.spec();
   if (spec.action_count != static_cast<int>(config.actions.size())) {
     throw std::invalid_argument("cmac-q: " + spec.name + " has " + std::to_string(spec.action_count) + " actions, the grid " +
                                 std::to_string(config.actions.size()));
   }
-  CmacQ agent(config, spec.obs_dim);
-  RunningMaxScaler scaler(spec.obs_dim, 0.1);
+  CmacPlaneAgent agent(config, spec.obs_dim);
+  ConvergenceTracker convergence(confirm);
   Rng rng = make_rng(seed);
   CmacTrials out;
-  int zero_at = 0, confirmed = 0;
   std::vector<double> first_state;
   auto to_double = [](const std::vector<float>& v) { return std::vector<double>(v.begin(), v.end()); };
   for (int trial = 1; trial <= max_trials; ++trial) {
-    std::vector<double> s = scaler.scale(to_double(env.reset()));
+    std::vector<double> s = to_double(env.reset());
     first_state = s;
     bool success = false;
-    int held = -1;  // the trial's one random action, when it explores as a whole
-    if (config.explore_per_trial && agent.epsilon() > 0.0 && uniform01(rng) < agent.epsilon()) {
-      held = static_cast<int>(uniform_index(rng, agent.action_count()));
-    }
+    agent.begin_trial(rng);
     for (;;) {
-      const int a = config.explore_per_trial ? (held >= 0 ? held : agent.greedy(s)) : agent.act(s, rng);
-      const StepResult r = env.step(a);
-      const std::vector<double> next = scaler.scale(to_double(r.obs));
-      agent.update(s, a, r.reward, next, r.terminated);
+      const StepResult r = env.step(agent.decide(s, rng));
+      s = to_double(r.obs);
+      agent.learn(r.reward, s, r.terminated);
       if (r.terminated) break;
       if (r.truncated) {
         success = true;
         break;
       }
-      s = next;
     }
     agent.end_trial(success);
     out.trials = trial;
     out.success.push_back(success ? 1 : 0);
-    if (zero_at > 0) {
-      confirmed = success ? confirmed + 1 : 0;
-      if (!success) zero_at = agent.epsilon() == 0.0 ? trial : 0;  // a failure restarts the count
-    } else if (agent.epsilon() == 0.0) {
-      zero_at = trial;
-      confirmed = 0;
-    }
-    if (zero_at > 0 && confirmed >= confirm) {
-      out.converged = true;
-      out.converged_at = zero_at;
-      break;
-    }
+    if (convergence.record(trial, success, agent.epsilon() == 0.0)) break;
   }
-  out.greedy_action = agent.action_value(agent.greedy(first_state));
+  out.converged = convergence.converged();
+  out.converged_at = convergence.converged_at();
+  out.greedy_action = agent.q().action_value(agent.greedy(first_state));
   return out;
 }
 

@@ -8,6 +8,7 @@
 // t shifted by t * (1, 3, 5, ...) / m of a tile, dense (every tile has its own weight; the states
 // here have 1-3 dimensions), each update spread over the m active tiles with step alpha / m.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -60,6 +61,7 @@ class RunningMaxScaler {
  public:
   RunningMaxScaler(int dims, double initial);
   std::vector<double> scale(const std::vector<double>& x);  // updates the maxima, then scales into [-1, 1]
+  std::vector<double> scaled(const std::vector<double>& x) const;  // the same without updating (clamped)
   const std::vector<double>& maxima() const { return max_; }
   nlohmann::json to_json() const { return max_; }
   void restore(const nlohmann::json& j);
@@ -83,6 +85,15 @@ struct CmacQConfig {
   // work, so epsilon, which decays on successes, would hardly ever decay.
   bool explore_per_trial = false;
 };
+
+// The seed's Tables 5-7 ("seed000"): update rate alpha 0.2; learning rate (Q-learning's gamma)
+// 0.8 stepping in place and for 20 cm steps, 0.7 for 15 cm; initial epsilon 0.2 in place, 0.1
+// forward. Coarse tiles (resolution 2) and per-trial exploration are ours: the seed leaves them open.
+CmacQConfig cmac_q_preset(const std::string& name, const std::string& task, double step_length_m);
+// Reads {"alpha": .., ...} over `base`; throws ConfigError naming "cmac-q.<key>" and the value. The
+// action grid is the task's, not a key.
+CmacQConfig cmac_q_config_from_json(const nlohmann::json& j, CmacQConfig base);
+nlohmann::json to_json(const CmacQConfig& c);
 
 class CmacQ {
  public:
@@ -119,14 +130,60 @@ class CmacQ {
   mutable std::vector<int> tiles_, next_tiles_;  // scratch
 };
 
-// Trial-by-trial training as in seed 000: each trial is one episode of `env` (a discrete task whose
-// action i means config.actions[i]), the agent deciding once per env step on the state scaled by
-// running maxima from 0.1; a trial succeeds when it ends by truncation (it ran its course) rather
-// than by termination (a failure). Converged: epsilon has reached 0 and the `confirm` trials after
-// that all succeeded (greedy, still learning).
+// One plane's agent as seed 000 runs it, trial by trial: a CmacQ deciding once per step on the
+// state scaled by running maxima from 0.1 (RunningMaxScaler), learning from each step's reward.
+// With config.explore_per_trial, begin_trial decides (with probability epsilon) that the whole
+// trial holds one random action; otherwise every step is epsilon-greedy.
+class CmacPlaneAgent {
+ public:
+  CmacPlaneAgent(const CmacQConfig& config, int state_dims);
+  void begin_trial(Rng& rng);
+  // The action for `state` (raw, unscaled); remembered for learn().
+  int decide(const std::vector<double>& state, Rng& rng);
+  // The Q-learning backup of the last decision, given what followed it.
+  void learn(double reward, const std::vector<double>& next_state, bool terminal);
+  // Greedy, without learning, scaling or remembering: evaluation.
+  int greedy(const std::vector<double>& state) const;
+  void end_trial(bool success) { agent_.end_trial(success); }
+
+  bool explored() const { return held_ >= 0; }  // this trial holds a random action
+  const CmacQ& q() const { return agent_; }
+  double epsilon() const { return agent_.epsilon(); }
+  nlohmann::json checkpoint() const;
+  void restore(const nlohmann::json& state);
+
+ private:
+  CmacQ agent_;
+  RunningMaxScaler scaler_;
+  int held_ = -1;
+  int last_action_ = -1;
+  std::vector<double> last_state_;  // scaled
+};
+
+// Seed 000's "converged": every agent's epsilon has reached 0 and the `confirm` trials after that
+// all succeeded (greedy, still learning). A failure after epsilon reached 0 restarts the count
+// from that trial.
+class ConvergenceTracker {
+ public:
+  explicit ConvergenceTracker(int confirm) : confirm_(confirm) {}
+  // After each trial; returns converged().
+  bool record(int trial, bool success, bool epsilon_zero);
+  bool converged() const { return zero_at_ > 0 && confirmed_ >= confirm_; }
+  int converged_at() const { return converged() ? zero_at_ : 0; }  // the trial epsilon reached 0 for good
+  nlohmann::json to_json() const { return {{"zero_at", zero_at_}, {"confirmed", confirmed_}}; }
+  void restore(const nlohmann::json& j);
+
+ private:
+  int confirm_;
+  int zero_at_ = 0, confirmed_ = 0;
+};
+
+// Trial-by-trial training of one CmacPlaneAgent on a discrete `env` whose action i means
+// config.actions[i]; a trial succeeds when it ends by truncation (it ran its course) rather than
+// by termination (a failure). Stops when converged (ConvergenceTracker) or after max_trials.
 struct CmacTrials {
   int trials = 0;              // trials run
-  int converged_at = 0;        // the trial (from 1) after which epsilon was 0 and every later one succeeded; 0 if none
+  int converged_at = 0;        // ConvergenceTracker::converged_at; 0 if not converged
   bool converged = false;
   double greedy_action = 0.0;  // the parameter the greedy policy picks at the end, from the last trial's first state
   std::vector<char> success;   // per trial

@@ -1,6 +1,7 @@
 #pragma once
 // What the tests that run hostd share: its run directories and log lines, and a gaitlab-emu of
 // their own on a pty. Include after catch.hpp.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -24,6 +25,17 @@ inline std::vector<nlohmann::json> read_jsonl(const std::filesystem::path& path)
     }
   }
   return lines;
+}
+
+// The value of a "key: value" line of `hostd train`'s summary; empty when there is none.
+inline std::string output_value(const std::string& out, const std::string& key) {
+  const std::string marker = key + ": ";
+  for (size_t at = 0; at < out.size();) {
+    const size_t end = std::min(out.find('\n', at), out.size());
+    if (out.compare(at, marker.size(), marker) == 0) return out.substr(at + marker.size(), end - at - marker.size());
+    at = end + 1;
+  }
+  return "";
 }
 
 // The single run directory hostd created under `root`, once it exists.

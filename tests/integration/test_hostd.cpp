@@ -522,7 +522,7 @@ TEST_CASE("hostd bench humanoid-steps runs HUBO's description and names a bad on
   fs::remove_all(root);
 }
 
-TEST_CASE("hostd bench hubo-trials prints its JSON for a tiny budget and refuses a task it does not have") {
+TEST_CASE("hostd bench hubo-trials prints its JSON for a tiny budget, on both tasks, and refuses a task it does not have") {
   ChildProcess bench({bin("hostd"), "bench", "hubo-trials", "--seeds", "1", "--max-trials", "2", "--quiet"});
   REQUIRE(bench.wait_exit(120s) == 0);
   const auto j = nlohmann::json::parse(bench.out());
@@ -533,9 +533,18 @@ TEST_CASE("hostd bench hubo-trials prints its JSON for a tiny budget and refuses
   CHECK(j["trials_to_converge"] == nlohmann::json::array({2}));
   CHECK(j["trials_median"] == 2.0);
   CHECK(j["converged_sway"].size() == 1);
-  ChildProcess forward({bin("hostd"), "bench", "hubo-trials", "--task", "hubo-forward"});
-  REQUIRE(forward.wait_exit(20s) == 2);
-  CHECK_THAT(forward.err(), Catch::Contains("--task hubo-forward is not built yet"));
+  ChildProcess forward({bin("hostd"), "bench", "hubo-trials", "--task", "hubo-forward", "--step-length", "0.2", "--seeds", "1",
+                        "--max-trials", "1", "--quiet"});
+  REQUIRE(forward.wait_exit(120s) == 0);
+  const auto f = nlohmann::json::parse(forward.out());
+  CHECK(f["task"] == "hubo-forward");
+  CHECK(f["step_length_m"] == 0.2);
+  for (const char* key : {"converged_final_velocity", "max_abs_pitch_deg_after", "placement_error_m", "greedy_steps"}) {
+    CHECK(f[key].size() == 1);
+  }
+  ChildProcess walker({bin("hostd"), "bench", "hubo-trials", "--task", "walker"});
+  REQUIRE(walker.wait_exit(20s) == 2);
+  CHECK_THAT(walker.err(), Catch::Contains("--task walker is not hubo-step or hubo-forward"));
 }
 
 TEST_CASE("neat trains brat-walk on the emulated BRAT and a second run starts from its population") {
@@ -568,5 +577,65 @@ TEST_CASE("neat trains brat-walk on the emulated BRAT and a second run starts fr
                       "--run-dir", (root / "wrong").string()});
   REQUIRE(wrong.wait_exit(20s) == 2);
   CHECK_THAT(wrong.err(), Catch::Contains("--init-from"));
+  fs::remove_all(root);
+}
+
+TEST_CASE("cmac-q trains hubo-step in a run directory, resumes it, and hubo-forward starts from its coronal agent") {
+  const fs::path root = fresh_dir("gaitlab-it", "hubo");
+  std::ofstream(root / "short.json") << R"({"task": {"steps_per_trial": 2, "settle_s": 0.3, "trajectory_every_ticks": 50}})";
+  auto train = [&](std::vector<std::string> extra) {
+    std::vector<std::string> argv = {bin("hostd"), "train", "--task", "hubo-step", "--learner", "cmac-q", "--quiet",
+                                     "--run-dir", (root / "runs").string()};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return argv;
+  };
+  ChildProcess first(train({"--episodes", "3", "--config", (root / "short.json").string()}));
+  REQUIRE(first.wait_exit(120s) == 0);
+  const fs::path run = fs::path(output_value(first.out(), "run"));
+  CHECK(output_value(first.out(), "stopped") == "episodes");
+  CHECK(read_jsonl(run / "log.jsonl").size() == 3);
+  // trials.csv has a row per trial; the evaluation episode's trajectory names its columns.
+  std::ifstream trials(run / "trials.csv");
+  std::string line;
+  int rows = 0;
+  while (std::getline(trials, line)) ++rows;
+  CHECK(rows == 4);
+  std::ifstream trajectory(run / "trajectories" / "eval-1.csv");
+  REQUIRE(trajectory);
+  std::getline(trajectory, line);
+  CHECK(line == "# gaitlab humanoid trajectory v1");
+  while (std::getline(trajectory, line) && line.rfind('#', 0) == 0) {
+  }
+  for (const char* column : {"t,step,torso_x", "q_l_hip_yaw", "ft_r_tz", "zmp_x", "com_y", "roll_deg", "ref_r_sole_z"}) {
+    CHECK_THAT(line, Catch::Contains(column));
+  }
+  for (const char* png : {"parameter.png", "posture.png", "com.png", "feet.png"}) CHECK(fs::file_size(run / "figures" / png) > 0);
+
+  ChildProcess resumed({bin("hostd"), "train", "--resume", run.string(), "--episodes", "5", "--quiet"});
+  REQUIRE(resumed.wait_exit(120s) == 0);
+  const auto log = read_jsonl(run / "log.jsonl");
+  REQUIRE(log.size() == 5);
+  CHECK(log.back()["episode"] == 4);
+  ChildProcess eval({bin("hostd"), "eval", "--policy", (run / "policy.json").string(), "--episodes", "1"});
+  REQUIRE(eval.wait_exit(120s) == 0);
+  const auto evaluated = nlohmann::json::parse(eval.out());
+  CHECK(evaluated["task"] == "hubo-step");
+  CHECK(evaluated["steps"].size() == 1);
+
+  ChildProcess forward({bin("hostd"), "train", "--task", "hubo-forward", "--learner", "cmac-q", "--init-from", run.string(),
+                        "--episodes", "1", "--config", (root / "short.json").string(), "--quiet", "--run-dir",
+                        (root / "runs").string()});
+  REQUIRE(forward.wait_exit(120s) == 0);
+  const nlohmann::json config = nlohmann::json::parse(std::ifstream(fs::path(output_value(forward.out(), "run")) / "config.json"));
+  CHECK(config["task"]["step_length_m"] == 0.15);
+  CHECK(config["cmac-q"]["gamma"] == 0.7);  // the seed's Table 6
+
+  std::ofstream(root / "bad.json") << R"({"task": {"step_length_m": 0.5}})";
+  ChildProcess bad(train({"--config", (root / "bad.json").string()}));
+  REQUIRE(bad.wait_exit(20s) == 2);
+  CHECK_THAT(bad.err(), Catch::Contains("task.step_length_m") && Catch::Contains("0.5"));
+  ChildProcess wrong({bin("hostd"), "train", "--task", "walker", "--learner", "cmac-q", "--quiet"});
+  REQUIRE(wrong.wait_exit(20s) == 2);
+  CHECK_THAT(wrong.err(), Catch::Contains("cmac-q trains the HUBO tasks"));
   fs::remove_all(root);
 }
