@@ -25,14 +25,17 @@ HuboLearner::HuboLearner(const std::string& task, const HuboTaskConfig& walk, co
       coronal_(with_actions(coronal_config_, walk_.sway_grid()), 2),
       convergence_(confirm_trials),
       rng_(make_rng(seed)) {
-  if (task != "hubo-step" && task != "hubo-forward") throw ConfigError("cmac-q: task " + task + " is not hubo-step or hubo-forward");
+  if (task != "hubo-step" && task != "hubo-forward")
+    throw ConfigError("cmac-q: task " + task + " is not hubo-step or hubo-forward");
   if (task == "hubo-step" && walk.step_length_m != 0.0) {
-    throw ConfigError("task.step_length_m: " + std::to_string(walk.step_length_m) + " is not 0 on hubo-step (forward steps are hubo-forward)");
+    throw ConfigError("task.step_length_m: " + std::to_string(walk.step_length_m) +
+                      " is not 0 on hubo-step (forward steps are hubo-forward)");
   }
   if (task == "hubo-forward" && !(walk.step_length_m > 0.0)) {
     throw ConfigError("task.step_length_m: " + std::to_string(walk.step_length_m) + " is not > 0 on hubo-forward");
   }
-  if (confirm_trials < 1) throw ConfigError("cmac-q: confirm_trials " + std::to_string(confirm_trials) + " must be >= 1");
+  if (confirm_trials < 1)
+    throw ConfigError("cmac-q: confirm_trials " + std::to_string(confirm_trials) + " must be >= 1");
   if (task == "hubo-forward") sagittal_.emplace(with_actions(agent, walk_.velocity_grid()), 3);
 }
 
@@ -70,6 +73,7 @@ HuboTrialReport HuboLearner::run_trial(bool learn, const HuboWalk::TickObserver&
       report.max_pitch_deg = std::max(report.max_pitch_deg, r.max_pitch_deg);
       report.worst_placement_m = std::max(report.worst_placement_m, r.placement_error_m);
       report.mean_placement_m += (r.placement_error_m - report.mean_placement_m) / report.steps;
+      report.worst_support_slip_m = std::max(report.worst_support_slip_m, r.support_slip_m);
     }
     ++report.steps;
     const bool failed = r.failure != HuboFailure::kNone;
@@ -96,10 +100,10 @@ HuboTrialReport HuboLearner::train_trial(const HuboWalk::TickObserver& observe) 
   coronal_.end_trial(report.success);
   if (sagittal_) sagittal_->end_trial(report.success);
   report.trial = ++trials_;
-  // The coronal agent of hubo-forward came trained (or learns along); convergence is the sagittal
-  // agent's there, as in the seed's 14 and 21 trials.
-  const double epsilon = sagittal_ ? sagittal_->epsilon() : coronal_.epsilon();
-  convergence_.record(trials_, report.success, epsilon == 0.0);
+  // A trained coronal agent (hubo-forward's --init-from) comes with epsilon 0 already; one that
+  // learns along must get there too.
+  const bool settled = coronal_.epsilon() == 0.0 && (!sagittal_ || sagittal_->epsilon() == 0.0);
+  convergence_.record(trials_, report.success, settled);
   return report;
 }
 
@@ -120,7 +124,8 @@ nlohmann::json HuboLearner::checkpoint() const {
 void HuboLearner::load_policy(const nlohmann::json& policy) {
   try {
     if (policy.at("learner") != "cmac-q" || policy.at("task") != task_) {
-      throw ConfigError("a " + policy.at("learner").dump() + " policy of " + policy.at("task").dump() + ", not cmac-q on " + task_);
+      throw ConfigError("a " + policy.at("learner").dump() + " policy of " + policy.at("task").dump() +
+                        ", not cmac-q on " + task_);
     }
     const CmacQConfig coronal_config = cmac_q_config_from_json(policy.at("coronal_config"), coronal_config_);
     CmacPlaneAgent coronal(with_actions(coronal_config, walk_.sway_grid()), 2);

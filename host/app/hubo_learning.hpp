@@ -21,14 +21,14 @@
 
 namespace gaitlab::host {
 
-
 struct HuboTrialReport {
   int trial = 0;  // from 1
   bool success = false;
   int steps = 0;
-  double sway_m = 0.0, final_velocity_mps = 0.0;  // the first step's choices
-  double max_roll_deg = 0.0, max_pitch_deg = 0.0;  // after the first step
-  double worst_placement_m = 0.0, mean_placement_m = 0.0;  // after the first step
+  double sway_m = 0.0, final_velocity_mps = 0.0;           // the first step's choices
+  double max_roll_deg = 0.0, max_pitch_deg = 0.0;          // after the first step
+  double worst_placement_m = 0.0, mean_placement_m = 0.0;  // after the first step (HuboStepReport)
+  double worst_support_slip_m = 0.0;
   bool explored = false;
   double episode_return = 0.0;  // the trained agent's rewards
 };

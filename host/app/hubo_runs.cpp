@@ -58,7 +58,8 @@ TrajectoryWriter::TrajectoryWriter(const fs::path& path, const HuboWalk& walk, c
     for (int j = 0; j < sim::kLegJoints; ++j) bodies.push_back(d.link(side, j).name);
   }
   out_ << "# gaitlab humanoid trajectory v1\n# robot " << d.robot_name << "\n# task " << task << "\n# step_length_m "
-       << walk.config().step_length_m << "\n# dt_s " << walk.model().config().dt << "\n# every_ticks " << every_ << "\n# bodies";
+       << walk.config().step_length_m << "\n# dt_s " << walk.model().config().dt << "\n# every_ticks " << every_
+       << "\n# bodies";
   for (const auto& b : bodies) out_ << ' ' << b;
   out_ << "\nt,step";
   for (const auto& b : bodies) {
@@ -148,11 +149,13 @@ void train_hubo(const TrainConfig& config, uint64_t seed, TrainContext& ctx, con
 nlohmann::json init_hubo_checkpoint(const fs::path& from, const TrainConfig& config) {
   const TrainConfig theirs = train_config_from_json(read_run_config(from));
   if (config.task != "hubo-forward" || theirs.task != "hubo-step" || theirs.learner != "cmac-q") {
-    throw ConfigError("--init-from " + from.string() + ": a cmac-q run on hubo-forward starts from a cmac-q run on hubo-step (this run: " +
-                      config.task + ", that one: " + theirs.learner + " on " + theirs.task + ")");
+    throw ConfigError("--init-from " + from.string() +
+                      ": a cmac-q run on hubo-forward starts from a cmac-q run on hubo-step (this run: " + config.task +
+                      ", that one: " + theirs.learner + " on " + theirs.task + ")");
   }
   const std::optional<nlohmann::json> state = read_run_checkpoint(from);
-  if (!state || !state->contains("coronal")) throw ConfigError("--init-from " + excerpt(from.string()) + ": the run has no cmac-q checkpoint");
+  if (!state || !state->contains("coronal"))
+    throw ConfigError("--init-from " + excerpt(from.string()) + ": the run has no cmac-q checkpoint");
   return {{"init_coronal", state->at("coronal")}, {"coronal_config", state->at("coronal_config")}};
 }
 
@@ -167,26 +170,34 @@ HuboRunSummary finish_hubo_run(const RunDir& run, const TrainConfig& config, uin
   summary.converged_at = learner.converged_at();
 
   // trials.csv from the log: it is the run's record, rolled back with it on a resume.
-  std::string csv = "trial,success,steps,sway_m,final_velocity_mps,max_roll_deg,max_pitch_deg,epsilon_coronal,epsilon_sagittal,explored\n";
+  std::string csv =
+      "trial,success,steps,sway_m,final_velocity_mps,max_roll_deg,max_pitch_deg,epsilon_coronal,epsilon_sagittal,"
+      "explored\n";
   for (const nlohmann::json& line : run.read_log()) {
     const int trial = line.value("episode", 0) + 1;
     csv += std::to_string(trial) + ',' + (line.value("hubo/success", false) ? "1" : "0") + ',' +
-           std::to_string(line.value(log_key::kEpisodicLength, 0)) + ',' + number(line.value("hubo/sway_m", 0.0)) + ',' +
-           number(line.value("hubo/final_velocity_mps", 0.0)) + ',' + number(line.value("hubo/max_roll_deg", 0.0)) + ',' +
-           number(line.value("hubo/max_pitch_deg", 0.0)) + ',' + number(line.value("charts/epsilon_coronal", 0.0)) + ',' +
-           number(line.value("charts/epsilon_sagittal", 0.0)) + ',' + (line.value("hubo/explored", false) ? "1" : "0") + '\n';
+           std::to_string(line.value(log_key::kEpisodicLength, 0)) + ',' + number(line.value("hubo/sway_m", 0.0)) +
+           ',' + number(line.value("hubo/final_velocity_mps", 0.0)) + ',' +
+           number(line.value("hubo/max_roll_deg", 0.0)) + ',' + number(line.value("hubo/max_pitch_deg", 0.0)) + ',' +
+           number(line.value("charts/epsilon_coronal", 0.0)) + ',' +
+           number(line.value("charts/epsilon_sagittal", 0.0)) + ',' + (line.value("hubo/explored", false) ? "1" : "0") +
+           '\n';
   }
   const fs::path trials_csv = run.path() / "trials.csv";
   atomic_write(trials_csv, csv);
 
   for (int k = 1; k <= config.hubo.eval_episodes && !stop_requested().load(); ++k) {
-    TrajectoryWriter writer(run.path() / "trajectories" / ("eval-" + std::to_string(k) + ".csv"), learner.walk(), config.task);
+    TrajectoryWriter writer(run.path() / "trajectories" / ("eval-" + std::to_string(k) + ".csv"), learner.walk(),
+                            config.task);
     summary.evaluations.push_back(learner.evaluate(writer.observer()));
     writer.finish();
     const HuboTrialReport& e = summary.evaluations.back();
     if (progress) {
-      std::fprintf(progress, "hostd: evaluation %d: %s after %d steps, sway %.3f m, final velocity %.2f m/s, max |roll| %.2f deg, max |pitch| %.2f deg\n",
-                   k, e.success ? "walked" : "failed", e.steps, e.sway_m, e.final_velocity_mps, e.max_roll_deg, e.max_pitch_deg);
+      std::fprintf(progress,
+                   "hostd: evaluation %d: %s after %d steps, sway %.3f m, final velocity %.2f m/s, max |roll| %.2f "
+                   "deg, max |pitch| %.2f deg\n",
+                   k, e.success ? "walked" : "failed", e.steps, e.sway_m, e.final_velocity_mps, e.max_roll_deg,
+                   e.max_pitch_deg);
     }
   }
   summary.eval_episodes = static_cast<int>(summary.evaluations.size());
@@ -197,7 +208,8 @@ HuboRunSummary finish_hubo_run(const RunDir& run, const TrainConfig& config, uin
       summary.figures_error = error;
     }
   } else {
-    summary.figures_error = "no evaluation episode (task.eval_episodes 0)";
+    summary.figures_error = stop_requested().load() ? "interrupted before the evaluation episodes"
+                                                    : "no evaluation episode (task.eval_episodes 0)";
   }
   return summary;
 }
@@ -220,12 +232,14 @@ nlohmann::json evaluate_hubo_policy(const nlohmann::json& policy, const TrainCon
   return j;
 }
 
-nlohmann::json bench_hubo_trials(const std::string& task, double step_length_m, int seeds, int max_trials, FILE* progress) {
+nlohmann::json bench_hubo_trials(const std::string& task, double step_length_m, int seeds, int max_trials,
+                                 FILE* progress) {
   if (task != "hubo-step" && task != "hubo-forward") {
     throw ConfigError("bench hubo-trials: --task " + task + " is not hubo-step or hubo-forward");
   }
   if (seeds < 1) throw ConfigError("bench hubo-trials: --seeds " + std::to_string(seeds) + " must be >= 1");
-  if (max_trials < 1) throw ConfigError("bench hubo-trials: --max-trials " + std::to_string(max_trials) + " must be >= 1");
+  if (max_trials < 1)
+    throw ConfigError("bench hubo-trials: --max-trials " + std::to_string(max_trials) + " must be >= 1");
   if (task == "hubo-step" && step_length_m != 0.0) {
     throw ConfigError("bench hubo-trials: --step-length " + number(step_length_m) + " goes with --task hubo-forward");
   }
@@ -239,7 +253,7 @@ nlohmann::json bench_hubo_trials(const std::string& task, double step_length_m, 
   const CmacQConfig step_config = cmac_q_preset("seed000", "hubo-step", 0.0);
   const CmacQConfig agent_config = cmac_q_preset("seed000", task, walk.step_length_m);
   std::vector<int> trials, steps;
-  std::vector<double> sway, velocity, roll, pitch, placement, placement_mean;
+  std::vector<double> sway, velocity, roll, pitch, placement, placement_mean, slip;
   int converged = 0, walked_all = 0;
   for (int s = 1; s <= seeds; ++s) {
     HuboLearner learner(task, walk, agent_config, static_cast<uint64_t>(s));
@@ -261,13 +275,15 @@ nlohmann::json bench_hubo_trials(const std::string& task, double step_length_m, 
     pitch.push_back(e.max_pitch_deg);
     placement.push_back(e.worst_placement_m);
     placement_mean.push_back(e.mean_placement_m);
+    slip.push_back(e.worst_support_slip_m);
     if (progress != nullptr) {
-      std::fprintf(progress,
-                   "hostd bench hubo-trials: seed %d: %s at trial %d; greedy: %d steps, sway %.3f m, final velocity %.2f m/s, "
-                   "max |roll| %.2f deg, max |pitch| %.2f deg, foot within %.1f mm (mean %.1f)\n",
-                   s, learner.converged() ? "converged" : "not converged", trials.back(), e.steps, e.sway_m,
-                   e.final_velocity_mps, e.max_roll_deg, e.max_pitch_deg, 1000 * e.worst_placement_m,
-                   1000 * e.mean_placement_m);
+      std::fprintf(
+          progress,
+          "hostd bench hubo-trials: seed %d: %s at trial %d; greedy: %d steps, sway %.3f m, final velocity %.2f m/s, "
+          "max |roll| %.2f deg, max |pitch| %.2f deg, foot within %.1f mm (mean %.1f), support slip %.1f mm\n",
+          s, learner.converged() ? "converged" : "not converged", trials.back(), e.steps, e.sway_m,
+          e.final_velocity_mps, e.max_roll_deg, e.max_pitch_deg, 1000 * e.worst_placement_m, 1000 * e.mean_placement_m,
+          1000 * e.worst_support_slip_m);
     }
   }
   return {{"bench", "hubo-trials"},
@@ -285,6 +301,7 @@ nlohmann::json bench_hubo_trials(const std::string& task, double step_length_m, 
           {"max_abs_pitch_deg_after", pitch},
           {"placement_error_m", placement},
           {"placement_error_mean_m", placement_mean},
+          {"support_slip_m", slip},
           {"greedy_steps", steps},
           {"greedy_walked_all", walked_all},
           {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};

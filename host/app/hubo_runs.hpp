@@ -69,9 +69,11 @@ nlohmann::json evaluate_hubo_policy(const nlohmann::json& policy, const TrainCon
 // {"bench":"hubo-trials","task","step_length_m","seeds","converged","trials_to_converge":[..],
 // "trials_median","trials_worst","converged_sway":[..],"converged_final_velocity":[..],
 // "max_abs_roll_deg_after":[..],"max_abs_pitch_deg_after":[..],"placement_error_m":[..] (the worst
-// step's |step made - L|),"placement_error_mean_m":[..],
+// step's |step made - L| at touch-down),"placement_error_mean_m":[..],"support_slip_m":[..] (the
+// most a support foot moved in a double support),
 // "greedy_steps":[..],"greedy_walked_all":N,"wall_s"}: the posture and placement figures are the
 // greedy policy's, walked once more after convergence, from its second step on.
-nlohmann::json bench_hubo_trials(const std::string& task, double step_length_m, int seeds, int max_trials, FILE* progress);
+nlohmann::json bench_hubo_trials(const std::string& task, double step_length_m, int seeds, int max_trials,
+                                 FILE* progress);
 
 }  // namespace gaitlab::host

@@ -28,7 +28,8 @@ void check(const HuboTaskConfig& c) {
   if (!(c.roll_bound_deg > 0.0)) fail("roll_bound_deg " + std::to_string(c.roll_bound_deg) + " must be > 0");
   if (!(c.pitch_bound_deg > 0.0)) fail("pitch_bound_deg " + std::to_string(c.pitch_bound_deg) + " must be > 0");
   if (!(c.settle_s >= 0.0)) fail("settle_s " + std::to_string(c.settle_s) + " must be >= 0");
-  if (c.trajectory_every_ticks < 1) fail("trajectory_every_ticks " + std::to_string(c.trajectory_every_ticks) + " must be >= 1");
+  if (c.trajectory_every_ticks < 1)
+    fail("trajectory_every_ticks " + std::to_string(c.trajectory_every_ticks) + " must be >= 1");
 }
 
 }  // namespace
@@ -47,7 +48,8 @@ HuboWalk::~HuboWalk() = default;
 
 HuboStates HuboWalk::observe() const {
   // The next step's support foot: the pattern alternates, and steps from the left first.
-  const bool left_next = controller_->pattern().steps() == 0 || controller_->pattern().support() == sim::gait::Side::kRight;
+  const bool left_next =
+      controller_->pattern().steps() == 0 || controller_->pattern().support() == sim::gait::Side::kRight;
   const int support = left_next ? 0 : 1;
   const double mirror = left_next ? 1.0 : -1.0;
   const Eigen::Vector3d sole = model_->sole_pose(support).translation();
@@ -65,7 +67,8 @@ HuboStates HuboWalk::reset(const TickObserver& observe_tick) {
   walk.foot_spacing_m = description_->leg_geometry().hip_offset_y;
   controller_ = std::make_unique<sim::WalkingController>(*model_, walk);
   sim::WalkingController::TickObserver tick;
-  if (observe_tick) tick = [&](const sim::HumanoidModel& m, const sim::gait::PatternSample& p) { observe_tick(m, p, 0); };
+  if (observe_tick)
+    tick = [&](const sim::HumanoidModel& m, const sim::gait::PatternSample& p) { observe_tick(m, p, 0); };
   controller_->settle(config_.settle_s, tick);
   steps_ = 0;
   running_ = true;
@@ -76,8 +79,11 @@ HuboStates HuboWalk::reset(const TickObserver& observe_tick) {
 
 HuboStepReport HuboWalk::step(double final_velocity, double sway, const TickObserver& observe_tick) {
   if (!running_) throw std::logic_error("hubo: step() before reset() or after the trial ended");
-  const int support = controller_->pattern().steps() == 0 || controller_->pattern().support() == sim::gait::Side::kRight ? 0 : 1;
-  const double support_x = model_->sole_pose(support).translation().x();
+  const int support =
+      controller_->pattern().steps() == 0 || controller_->pattern().support() == sim::gait::Side::kRight ? 0 : 1;
+  const int swing = 1 - support;
+  bool swing_landed = false;
+  double support_x_at_touchdown = 0.0;
   const double roll_bound = config_.roll_bound_deg / kRadToDeg, pitch_bound = config_.pitch_bound_deg / kRadToDeg;
   HuboStepReport r;
   const int step_index = steps_ + 1;
@@ -86,6 +92,12 @@ HuboStepReport HuboWalk::step(double final_velocity, double sway, const TickObse
   int tick_count = 0;
   const double dt = model_->config().dt;
   auto tick = [&](const sim::HumanoidModel& m, const sim::gait::PatternSample& p) {
+    if (!swing_landed && p.on_ground[static_cast<size_t>(swing)] && tick_count > 0) {
+      swing_landed = true;
+      support_x_at_touchdown = m.sole_pose(support).translation().x();
+      r.placement_error_m =
+          std::abs(m.sole_pose(swing).translation().x() - support_x_at_touchdown - config_.step_length_m);
+    }
     const sim::ImuReading imu = m.imu();
     if (r.failure == HuboFailure::kNone) {
       // Both bounds are checked at every tick (the seed: "at all times"); the first crossed is blamed.
@@ -107,10 +119,10 @@ HuboStepReport HuboWalk::step(double final_velocity, double sway, const TickObse
   ++steps_;
   r.max_roll_deg = o.max_abs_roll * kRadToDeg;
   r.max_pitch_deg = o.max_abs_pitch * kRadToDeg;
-  r.placement_error_m = std::abs(model_->sole_pose(1 - support).translation().x() - support_x - config_.step_length_m);
+  if (swing_landed) r.support_slip_m = std::abs(model_->sole_pose(support).translation().x() - support_x_at_touchdown);
   r.coronal_reward = r.failure == HuboFailure::kRoll ? config_.reward_failure : 0.0;
   r.sagittal_reward = r.failure == HuboFailure::kFall ? config_.reward_fall
-                                                       : std::max(0.0, 1.0 - r.max_pitch_deg / config_.pitch_bound_deg);
+                                                      : std::max(0.0, 1.0 - r.max_pitch_deg / config_.pitch_bound_deg);
   r.trial_over = r.failure != HuboFailure::kNone || steps_ >= config_.steps_per_trial;
   r.success = r.trial_over && r.failure == HuboFailure::kNone;
   r.next = observe();

@@ -34,7 +34,6 @@ struct PatternSample;
 
 namespace gaitlab::host {
 
-
 struct HuboStates {
   std::vector<double> coronal;   // y, ydot
   std::vector<double> sagittal;  // x, xdot, xddot
@@ -43,13 +42,16 @@ struct HuboStates {
 enum class HuboFailure { kNone, kRoll, kFall };
 
 struct HuboStepReport {
-  HuboStates next;                 // the next decision's states
+  HuboStates next;                                 // the next decision's states
   double max_roll_deg = 0.0, max_pitch_deg = 0.0;  // this step's largest |roll|, |pitch|
   HuboFailure failure = HuboFailure::kNone;        // the first bound this step crossed
   double coronal_reward = 0.0, sagittal_reward = 0.0;
-  double placement_error_m = 0.0;  // |the step the feet made - L|, sole to sole
-  bool trial_over = false;         // failed, or the last step of the trial
-  bool success = false;            // the trial's last step, without a failure
+  // |the step the feet made - L|, sole to sole, as the swing foot touches down...
+  double placement_error_m = 0.0;
+  // ...and how far the support foot slid (or hopped) from then to the end of the double support.
+  double support_slip_m = 0.0;
+  bool trial_over = false;  // failed, or the last step of the trial
+  bool success = false;     // the trial's last step, without a failure
 };
 
 class HuboWalk {

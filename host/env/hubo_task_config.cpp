@@ -9,7 +9,7 @@ namespace {
 
 // An action grid: the values a learner picks from, in order.
 ConfigFields<HuboTaskConfig>::Setter grid_setter(const std::string& key, std::vector<double> HuboTaskConfig::*field,
-                                                  const std::string& unit) {
+                                                 const std::string& unit) {
   return [key, field, unit](HuboTaskConfig& c, const nlohmann::json& v) {
     if (!v.is_array() || !std::all_of(v.begin(), v.end(), [](const nlohmann::json& x) { return x.is_number(); })) {
       config_bad_value("task", key, v, "is not an array of numbers (" + unit + ")");
@@ -22,8 +22,9 @@ const ConfigFields<HuboTaskConfig>& hubo_fields() {
   using namespace config_range;
   static const ConfigFields<HuboTaskConfig> fields =
       ConfigFields<HuboTaskConfig>("task")
-          .number("step_length_m", &HuboTaskConfig::step_length_m, [](double x) { return x >= 0.0 && x <= 0.3; },
-                  "is not in 0..0.3")
+          .number(
+              "step_length_m", &HuboTaskConfig::step_length_m, [](double x) { return x >= 0.0 && x <= 0.3; },
+              "is not in 0..0.3")
           .integer("steps_per_trial", &HuboTaskConfig::steps_per_trial, 1, 1000)
           .number("torso_height_m", &HuboTaskConfig::torso_height_m, positive, "is not > 0")
           .number("roll_bound_deg", &HuboTaskConfig::roll_bound_deg, positive, "is not > 0")

@@ -28,10 +28,11 @@ struct HumanoidConfig {
   double dt = 0.001;  // s: one physics tick and one servo update
   // Per leg joint (hip yaw ... ankle roll), both legs alike: HUBO's. Stiff, as its harmonic-drive
   // servos are: with a third of these kp the torso pitched 3-5 deg in 15 cm steps, against the
-  // seed's < 2. kd grows as sqrt(kp), keeping the damping ratio; it stays well below the moved
-  // inertia / dt (the servo is explicit), which with 3x kd set a lifted foot spinning about the
-  // hip yaw. A robot with much lighter links than HUBO's needs softer gains.
-  std::array<ServoGains, kLegJoints> gains{{{1500, 15}, {9000, 52}, {9000, 52}, {9000, 52}, {4500, 14}, {4500, 14}}};
+  // seed's < 2. The servo is explicit, so kd dt must stay well below the inertia the joint moves
+  // when the foot is in the air: about 0.0065 kg m^2 for the ankle roll, where kd 14 (kd dt / I =
+  // 2.2) made a lifted foot chatter at the servos' 150 N m, and 3x kd on the hip yaw set it
+  // spinning. A robot with much lighter links than HUBO's needs softer gains.
+  std::array<ServoGains, kLegJoints> gains{{{1500, 15}, {9000, 52}, {9000, 52}, {9000, 52}, {4500, 8}, {4500, 8}}};
   double friction = 1.0;            // Coulomb coefficient, foot on ground
   double contact_stiffness = 2e5;   // N/m per contact point
   double contact_damping = 2e3;     // N s/m per contact point

@@ -99,5 +99,6 @@ TEST_CASE("hubo-forward adds the sagittal agent on top of a trained coronal one"
   HuboLearner other("hubo-forward", coarse, forward_config, 3);
   REQUIRE_THROWS_WITH(other.adopt_coronal(coronal, step), Catch::Contains("coronal agent does not fit"));
   REQUIRE_THROWS_AS(HuboLearner("hubo-step", short_trials(0.15), step, 1), gaitlab::host::ConfigError);
-  REQUIRE_THROWS_WITH(gaitlab::host::cmac_q_preset("fast", "hubo-step", 0.0), Catch::Contains("\"fast\" is not a known preset"));
+  REQUIRE_THROWS_WITH(gaitlab::host::cmac_q_preset("fast", "hubo-step", 0.0),
+                      Catch::Contains("\"fast\" is not a known preset"));
 }

@@ -119,3 +119,33 @@ TEST_CASE("HUBO walks 20 steps of 15 cm when the cubic's final velocity is right
   CHECK(walk(0.15, 0.0, 0.07, 20).steps < 20);
   CHECK(walk(0.15, 0.5, 0.07, 20).steps < 20);
 }
+
+TEST_CASE("in single support the lifted foot's servos stay quiet and the sensors' ZMP is the contacts' own",
+          "[humanoid][walking]") {
+  // An explicit PD servo whose kd dt passes twice the inertia it moves chatters on a foot in the
+  // air: the ankle servos then saturate at their 150 N m and the ankle sensors read hundreds of
+  // newtons on a foot that carries nothing.
+  sim::HumanoidModel model(hubo());
+  gait::WalkParams w = walk_params(0.0);
+  w.foot_spacing_m = model.description().leg_geometry().hip_offset_y;
+  sim::WalkingController controller(model, w);
+  controller.settle(1.0);
+  double worst_ankle_torque = 0.0, worst_zmp_error = 0.0;
+  int single_support_ticks = 0;
+  for (int k = 0; k < 3; ++k) {
+    controller.step(0.0, 0.06, [&](const sim::HumanoidModel& m, const gait::PatternSample& p) {
+      const int swing = p.on_ground[0] ? 1 : 0;
+      if (p.on_ground[0] == p.on_ground[1] || m.foot_contact(swing)) return;
+      ++single_support_ticks;
+      const sim::JointVector tau = m.joint_torques();
+      for (int j : {sim::kAnklePitch, sim::kAnkleRoll}) {
+        worst_ankle_torque = std::max(worst_ankle_torque, std::abs(tau[static_cast<size_t>(sim::kLegJoints * swing + j)]));
+      }
+      if (m.zmp() && m.contact_cop()) worst_zmp_error = std::max(worst_zmp_error, (*m.zmp() - *m.contact_cop()).norm());
+    });
+  }
+  INFO("worst swing ankle torque " << worst_ankle_torque << " N m, worst |ZMP - CoP| " << worst_zmp_error << " m");
+  CHECK(single_support_ticks > 1500);
+  CHECK(worst_ankle_torque < 15.0);
+  CHECK(worst_zmp_error < 0.005);
+}
