@@ -96,8 +96,8 @@ TEST_CASE("the pattern lands the feet a step length apart and keeps the torso co
 }
 
 TEST_CASE("HUBO steps in place for 20 steps with the right sway and falls without one", "[humanoid][walking]") {
-  const WalkResult good = walk(0.0, 0.0, 0.07, 20);
-  INFO("sway 0.07: " << good.steps << " steps, max roll " << good.max_roll * 180 / M_PI << " deg");
+  const WalkResult good = walk(0.0, 0.0, 0.06, 20);
+  INFO("sway 0.06: " << good.steps << " steps, max roll " << good.max_roll * 180 / M_PI << " deg");
   CHECK(good.steps == 20);
   CHECK(good.max_roll < 3.0 * M_PI / 180);
   CHECK(good.worst_placement < 0.01);
@@ -108,16 +108,16 @@ TEST_CASE("HUBO steps in place for 20 steps with the right sway and falls withou
 }
 
 TEST_CASE("HUBO walks 20 steps of 15 cm when the cubic's final velocity is right", "[humanoid][walking]") {
-  const WalkResult good = walk(0.15, 0.22, 0.07, 20);
-  INFO("final velocity 0.22: " << good.steps << " steps, max pitch " << good.max_pitch * 180 / M_PI
+  const WalkResult good = walk(0.15, 0.25, 0.065, 20);
+  INFO("final velocity 0.25: " << good.steps << " steps, max pitch " << good.max_pitch * 180 / M_PI
                                << " deg, torso x " << good.torso_x << ", worst placement " << good.worst_placement);
   CHECK(good.steps == 20);
   CHECK(good.torso_x == Approx(20 * 0.15).margin(0.15));
   CHECK(good.worst_placement < 0.01);
-  CHECK(good.max_pitch < 5.0 * M_PI / 180);
+  CHECK(good.max_pitch < 2.0 * M_PI / 180);  // the seed's failure bound
   // Too slow at the end of the step and the torso falls back; too fast and it pitches forward.
-  CHECK(walk(0.15, 0.0, 0.07, 20).steps < 20);
-  CHECK(walk(0.15, 0.5, 0.07, 20).steps < 20);
+  CHECK(walk(0.15, 0.0, 0.065, 20).steps < 20);
+  CHECK(walk(0.15, 0.5, 0.065, 20).steps < 20);
 }
 
 TEST_CASE("in single support the lifted foot's servos stay quiet and the sensors' ZMP is the contacts' own",
