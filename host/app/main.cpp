@@ -97,7 +97,8 @@ int main(int argc, char** argv) {
   train_cmd->add_option("--baud", train.connect.baud, "Serial baud rate")->check(whole_number(1))->capture_default_str();
   add_link_flags(*train_cmd, train.connect.secret_file, train.connect.take_over);
   train_cmd->add_option("--steps", train.budget.steps,
-                        "Step budget; without any budget flag: dqn 3000 steps, neat/ars 20 generations, ddpg 50000 steps")
+                        "Step budget; without any budget flag: dqn 3000 steps, neat/ars 20 generations, ddpg 50000 steps, "
+                        "cmac-q 100 episodes (trials) or convergence")
       ->check(whole_number(0));
   train_cmd->add_option("--episodes", train.budget.episodes, "Episode budget (0: none)")->check(whole_number(0));
   train_cmd->add_option("--generations", train.budget.generations,
@@ -110,14 +111,16 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   train_cmd->add_option("--seed", train.seed, "Seed of the learner and the emulator (default: 1)");
   train_cmd->add_option("--run-dir", train.runs_root, "Where runs/<id>/ go")->capture_default_str();
-  train_cmd->add_option("--config", train.config_file, "JSON config: {preset, task, dqn}");
+  train_cmd->add_option("--config", train.config_file, "JSON config: {preset, task, <learner>}");
   train_cmd->add_option("--preset", train.preset,
-                        "Learner preset (dqn: seed002, modern, walker, pushes; neat: seed004, xor; ars: walker; ddpg: walker, cleanrl)");
+                        "Learner preset (dqn: seed002, modern, walker, pushes; neat: seed004, xor; ars: walker; ddpg: walker, cleanrl; "
+                        "cmac-q: seed000)");
   train_cmd->add_option("--resume", train.resume,
                         "Continue the run in this directory from its checkpoint (with its own config; budgets may change)");
   train_cmd->add_flag("--quiet", train.quiet, "No progress output");
   train_cmd->add_option("--init-from", train.init_from,
-                        "neat: start from this run's population (e.g. a simulated brat-walk run, for the real robot)");
+                        "neat: start from this run's population (e.g. a simulated brat-walk run, for the real robot); "
+                        "cmac-q on hubo-forward: add the sagittal agent to this hubo-step run's coronal one");
   train_cmd->add_flag("--ask-distance", train.ask_distance,
                       "brat-walk on a real robot: ask for the distance walked after each episode");
 
