@@ -259,6 +259,13 @@ int run_train(const TrainArgs& args) {
     check_task_fits(config);
     backend = resolve_train_backend(config, args);
     if (args.init_from) checkpoint = init_checkpoint(*args.init_from, config);
+    if (config.task == "hubo-forward" && !args.init_from) {
+      // Both agents then start from nothing, and a fall in the first steps is the sagittal
+      // agent's to answer for: the sway never learns (60 trials without a success on seed 1).
+      std::fprintf(stderr,
+                   "hostd: warning: hubo-forward without --init-from starts the coronal agent untrained too; seed 000 "
+                   "trains it first (hostd train --task hubo-step --learner cmac-q, then --init-from that run)\n");
+    }
     run.emplace(RunDir::create(args.runs_root, make_run_id(config.task, config.learner, seed)));
   }
 
