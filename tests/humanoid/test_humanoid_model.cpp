@@ -4,7 +4,9 @@
 // pressure, and replay on threads.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
+#include <deque>
 #include <thread>
 
 #include "sim/humanoid/humanoid_model.hpp"
@@ -226,10 +228,16 @@ TEST_CASE("HUBO's description loads: 55 kg, hips 0.70 m and the top of the torso
   CHECK(top - sole == Approx(1.25).margin(0.01));
 }
 
-TEST_CASE("HUBO sways from foot to foot for 10 s; its ankle sensors' ZMP follows the centre of pressure", "[humanoid]") {
+TEST_CASE("HUBO sways from foot to foot for 10 s; its ankle sensors' ZMP follows the centre of pressure and seed 000's Eq. 3",
+          "[humanoid]") {
   HumanoidModel model(HumanoidDescription::from_urdf_file(std::string(GAITLAB_HUMANOID_MODELS_DIR) + "/hubo.urdf"));
   JointVector q{};
   double worst_zmp_error = 0.0, worst_settled_zmp_error = 0.0, zmp_left = 0.0, zmp_right = 0.0, worst_roll = 0.0;
+  // Eq. 3, the seed's cart-table ZMP: y - (z / g) yddot of the centre of mass, yddot over +-10 ms;
+  // compared once the sway is steady (after 3 s), at the middle of each 21-tick window.
+  constexpr int kHalf = 10;
+  std::deque<std::array<double, 4>> window;  // CoM y, z, ydot; the sensors' ZMP y
+  double worst_eq3_error = 0.0, eq3_peak = 0.0, sensor_peak = 0.0;
   for (int t = 0; t < 10000; ++t) {
     const double s = 0.06 * std::sin(M_PI * model.time());  // a 2 s sway cycle, as two 1 s steps
     for (int side = 0; side < sim::kLegs; ++side) {
@@ -247,9 +255,25 @@ TEST_CASE("HUBO sways from foot to foot for 10 s; its ankle sensors' ZMP follows
     zmp_left = std::max(zmp_left, model.zmp()->y());
     zmp_right = std::min(zmp_right, model.zmp()->y());
     worst_roll = std::max(worst_roll, std::abs(model.imu().roll));
+    const Eigen::Vector3d com = model.center_of_mass();
+    window.push_back({com.y(), com.z(), model.center_of_mass_velocity().y(), model.zmp()->y()});
+    if (window.size() > 2 * kHalf + 1) window.pop_front();
+    if (t >= 3000 && window.size() == 2 * kHalf + 1) {
+      const auto& mid = window[kHalf];
+      const double yddot = (window.back()[2] - window.front()[2]) / (2 * kHalf * model.config().dt);
+      const double eq3 = mid[0] - mid[1] / 9.81 * yddot;
+      worst_eq3_error = std::max(worst_eq3_error, std::abs(eq3 - mid[3]));
+      eq3_peak = std::max(eq3_peak, std::abs(eq3));
+      sensor_peak = std::max(sensor_peak, std::abs(mid[3]));
+    }
   }
   INFO("ZMP y from " << zmp_right << " to " << zmp_left << ", worst |ZMP - CoP| " << worst_zmp_error << ", after 1 s "
-                      << worst_settled_zmp_error);
+                      << worst_settled_zmp_error << "; Eq. 3: worst " << worst_eq3_error << " m, peaks " << eq3_peak
+                      << " (Eq. 3) and " << sensor_peak << " (sensors)");
+  // Measured: within 3.5 mm of the sensors, its peak 6 % short of theirs (58 against 62 mm): the
+  // cart-table model leaves out the links' own rotation.
+  CHECK(worst_eq3_error < 0.006);
+  CHECK(eq3_peak == Approx(sensor_peak).epsilon(0.1));
   // The feet stay flat and still, so the sensors and the feet's weight account for every force
   // the ground applies: measured 0.1 mm once the start's jerk (3 mm at 0.18 s) has passed.
   CHECK(worst_zmp_error < 0.005);
