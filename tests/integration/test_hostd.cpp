@@ -639,3 +639,27 @@ TEST_CASE("cmac-q trains hubo-step in a run directory, resumes it, and hubo-forw
   CHECK_THAT(wrong.err(), Catch::Contains("cmac-q trains the HUBO tasks"));
   fs::remove_all(root);
 }
+
+TEST_CASE("Ctrl-C in a cmac-q run leaves its checkpoint and policy, and --resume continues it") {
+  const fs::path root = fresh_dir("gaitlab-it", "hubo-sigint");
+  // Sways too small to walk: the run never converges, so only the Ctrl-C can stop it early.
+  std::ofstream(root / "short.json") << R"({"task": {"steps_per_trial": 2, "settle_s": 0.3, "sway_grid": [0, 0.005]}})";
+  ChildProcess train({bin("hostd"), "train", "--task", "hubo-step", "--learner", "cmac-q", "--episodes", "1000", "--config",
+                      (root / "short.json").string(), "--quiet", "--run-dir", (root / "runs").string()});
+  REQUIRE(wait_log_lines(root / "runs", 2, 60s));
+  train.signal(SIGINT);
+  REQUIRE(train.wait_exit(30s) == 0);
+  CHECK_THAT(train.out(), Catch::Contains("stopped: interrupted"));
+  CHECK_THAT(train.err(), Catch::Contains("no figures: interrupted before the evaluation episodes"));
+  const auto dir = run_dir_in(root / "runs");
+  REQUIRE(dir);
+  const auto checkpoint = nlohmann::json::parse(std::ifstream(*dir / "checkpoints" / "latest.json"));
+  const auto log = read_jsonl(*dir / "log.jsonl");
+  CHECK(checkpoint["loop"]["episodes"] == log.size());
+  CHECK(nlohmann::json::parse(std::ifstream(*dir / "policy.json"))["learner"] == "cmac-q");
+  ChildProcess resumed({bin("hostd"), "train", "--resume", dir->string(), "--episodes", std::to_string(log.size() + 1),
+                        "--quiet"});
+  REQUIRE(resumed.wait_exit(60s) == 0);
+  CHECK(read_jsonl(*dir / "log.jsonl").size() == log.size() + 1);
+  fs::remove_all(root);
+}

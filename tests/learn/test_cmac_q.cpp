@@ -154,6 +154,16 @@ TEST_CASE("cmac-q config errors name the field and the value", "[cmac]") {
   c.gamma = 0.8;
   c.tilings = 0;
   REQUIRE_THROWS_WITH(CmacQ(c, 1), Catch::Contains("tilings 0.000000 must be >= 1"));
+  // The config file's cmac-q section: the key and the value, in the words of every section.
+  const CmacQConfig base = gaitlab::host::cmac_q_preset("seed000", "hubo-forward", 0.2);
+  CHECK(gaitlab::host::cmac_q_config_from_json({{"alpha", 0.5}}, base).alpha == 0.5);
+  CHECK(gaitlab::host::to_json(base)["gamma"] == 0.8);
+  REQUIRE_THROWS_WITH(gaitlab::host::cmac_q_config_from_json({{"alpha", 1.5}}, base),
+                      Catch::Contains("cmac-q.alpha: 1.5 is not in (0, 1]"));
+  REQUIRE_THROWS_WITH(gaitlab::host::cmac_q_config_from_json({{"tiles", 8}}, base),
+                      Catch::Contains("cmac-q.tiles") && Catch::Contains("unknown key"));
+  REQUIRE_THROWS_WITH(gaitlab::host::cmac_q_config_from_json({{"explore_per_trial", 1}}, base),
+                      Catch::Contains("cmac-q.explore_per_trial: 1 is not true or false"));
 }
 
 namespace {
