@@ -254,7 +254,8 @@ int run_train(const TrainArgs& args) {
   } else {
     const std::string robot = args.robot.value_or("mega");
     const std::string task = args.task ? *args.task : default_task(robot);
-    config = load_train_config(args.config_file, args.preset, args.learner.value_or("dqn"), task);
+    const std::string learner = args.learner.value_or(is_hubo_task(task) ? "cmac-q" : "dqn");
+    config = load_train_config(args.config_file, args.preset, learner, task);
     config.robot = robot;
     check_task_fits(config);
     backend = resolve_train_backend(config, args);

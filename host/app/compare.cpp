@@ -124,6 +124,8 @@ int run_compare(const CompareArgs& args) {
     if (std::find(kLearners.begin(), kLearners.end(), l) == kLearners.end()) {
       throw ConfigError("--learners: \"" + l + "\" is not a learner (known: " + joined(kLearners) + ")");
     }
+    // The HUBO tasks' learner is measured by trials to convergence: `hostd bench hubo-trials`.
+    if (l == "cmac-q") throw ConfigError("--learners: cmac-q learns the HUBO tasks, not " + args.task);
   }
   if (args.seeds < 1) throw ConfigError("--seeds " + std::to_string(args.seeds) + " is not >= 1");
   if (args.budget_steps < 1) throw ConfigError("--budget-steps " + std::to_string(args.budget_steps) + " is not >= 1");

@@ -83,10 +83,12 @@ int main(int argc, char** argv) {
   CLI::App* train_cmd = app.add_subcommand("train", "Train a learner on a robot; writes runs/<id>/");
   train_cmd->add_option("--robot", train.robot, "Robot: mega, brat (default: mega)")->check(CLI::IsMember(kRobots));
   train_cmd->add_option("--task", train.task,
-                        "Task: mega-balance (mega), brat-walk (brat), walker (simulated only); default: the robot's")
+                        "Task: mega-balance (mega), brat-walk (brat), walker, walker-ode, hubo-step, hubo-forward (simulated "
+                        "only); default: the robot's")
       ->check(CLI::IsMember(kTasks));
   train_cmd->add_option("--learner", train.learner,
-                        "Learner: dqn (mega-balance, walker; the default); neat, ars, ddpg (walker, brat-walk)")
+                        "Learner: dqn (mega-balance, walker; the default); neat, ars, ddpg (walker, brat-walk); cmac-q "
+                        "(hubo-step, hubo-forward; their default)")
       ->check(CLI::IsMember(kLearners));
   train_cmd->add_option("--port", train.connect.port,
                         "Serial device (/dev/ttyUSB0), pty, or tcp://host:port; omit to emulate");

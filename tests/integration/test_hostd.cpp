@@ -437,6 +437,9 @@ TEST_CASE("hostd compare trains learners x seeds and writes compare.md, compare.
   ChildProcess bad({bin("hostd"), "compare", "--learners", "ars,ppo", "--run-dir", root.string()});
   REQUIRE(bad.wait_exit(20s) == 2);
   CHECK_THAT(bad.err(), Catch::Contains("ppo"));
+  ChildProcess hubo_learner({bin("hostd"), "compare", "--learners", "cmac-q", "--run-dir", root.string()});
+  REQUIRE(hubo_learner.wait_exit(20s) == 2);
+  CHECK_THAT(hubo_learner.err(), Catch::Contains("cmac-q learns the HUBO tasks"));
   fs::remove_all(root);
 }
 
