@@ -1,12 +1,12 @@
 #include "host/learn/cmac_q.hpp"
 
-#include "host/config/config_error.hpp"
-#include "host/config/config_fields.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include "host/config/config_error.hpp"
+#include "host/config/config_fields.hpp"
 
 namespace gaitlab::host {
 namespace {
@@ -47,7 +47,8 @@ CmacQConfig cmac_q_preset(const std::string& name, const std::string& task, doub
     c.epsilon = 0.1;
     // Coarser still: a first step that dooms the third must learn it from the backup, and that
     // reaches it only through tiles the steps share. At resolution 2 the first step's state has
-    // tiles of its own, and 15 cm took 22-23 trials on seeds 1-2 instead of 7.
+    // tiles of its own: 15 cm took 22-23 trials on seeds 1-2, against 7 at resolution 1 (both
+    // before the ankle servos' kd fix).
     c.resolution = 1;
   }
   return c;
