@@ -314,8 +314,7 @@ int run_train(const TrainArgs& args) {
 
   const auto log = run->read_log();
   std::printf("run: %s\n", run->path().c_str());
-  // Only cmac-q stops on its own, when it has converged.
-  std::printf("stopped: %s\n", *ctx.stop_reason() != '\0' ? ctx.stop_reason() : "converged");
+  std::printf("stopped: %s\n", ctx.stop_reason());
   std::printf("episodes: %zu\n", log.size());
   if (!log.empty()) {
     std::printf("total_steps: %lld\n", static_cast<long long>(log.back().value("total_steps", 0LL)));

@@ -7,6 +7,7 @@
 
 #include "host/app/hubo_figures.hpp"
 #include "host/config/config_error.hpp"
+#include "host/learn/bench.hpp"
 #include "host/run/log_keys.hpp"
 #include "host/run/run_context.hpp"
 #include "sim/humanoid/walking_controller.hpp"
@@ -16,7 +17,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr const char* kSides[2] = {"l_", "r_"};
 
 std::string number(double x) {
@@ -24,12 +24,6 @@ std::string number(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", x);
   return buf;
-}
-
-double median(std::vector<int> v) {
-  std::sort(v.begin(), v.end());
-  const size_t m = v.size() / 2;
-  return v.size() % 2 == 1 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
 nlohmann::json trial_metrics(const HuboTrialReport& r, const HuboLearner& learner) {
@@ -142,6 +136,7 @@ void train_hubo(const TrainConfig& config, uint64_t seed, TrainContext& ctx, con
           ctx.on_episode(stats);
           ctx.save(learner.checkpoint(), learner.policy());
         }
+        if (learner.converged()) ctx.stopped_early("converged");
       },
       [&] { ctx.save(learner.checkpoint(), learner.policy()); });
 }
@@ -293,7 +288,7 @@ nlohmann::json bench_hubo_trials(const std::string& task, double step_length_m, 
           {"max_trials", max_trials},
           {"converged", converged},
           {"trials_to_converge", trials},
-          {"trials_median", median(trials)},
+          {"trials_median", median_of(trials)},
           {"trials_worst", *std::max_element(trials.begin(), trials.end())},
           {"converged_sway", sway},
           {"converged_final_velocity", velocity},

@@ -11,7 +11,6 @@
 namespace gaitlab::host {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
 // The centre of mass's acceleration is the change of its velocity over this many ticks: one
 // tick's difference carries every contact impact.
 constexpr int kAccelerationTicks = 20;
@@ -46,12 +45,14 @@ HuboWalk::HuboWalk(const HuboTaskConfig& config)
 
 HuboWalk::~HuboWalk() = default;
 
+int HuboWalk::next_support() const {
+  // The pattern alternates, and steps from the left first.
+  return controller_->pattern().steps() == 0 || controller_->pattern().support() == sim::gait::Side::kRight ? 0 : 1;
+}
+
 HuboStates HuboWalk::observe() const {
-  // The next step's support foot: the pattern alternates, and steps from the left first.
-  const bool left_next =
-      controller_->pattern().steps() == 0 || controller_->pattern().support() == sim::gait::Side::kRight;
-  const int support = left_next ? 0 : 1;
-  const double mirror = left_next ? 1.0 : -1.0;
+  const int support = next_support();
+  const double mirror = support == 0 ? 1.0 : -1.0;
   const Eigen::Vector3d sole = model_->sole_pose(support).translation();
   const double y = model_->torso_pose().translation().y() - sole.y();
   const double ydot = model_->torso_velocity().y();
@@ -79,8 +80,7 @@ HuboStates HuboWalk::reset(const TickObserver& observe_tick) {
 
 HuboStepReport HuboWalk::step(double final_velocity, double sway, const TickObserver& observe_tick) {
   if (!running_) throw std::logic_error("hubo: step() before reset() or after the trial ended");
-  const int support =
-      controller_->pattern().steps() == 0 || controller_->pattern().support() == sim::gait::Side::kRight ? 0 : 1;
+  const int support = next_support();
   const int swing = 1 - support;
   bool swing_landed = false;
   double support_x_at_touchdown = 0.0;

@@ -15,6 +15,7 @@
 // Each failure is blamed on the plane whose bound was crossed first. A trial starts from a fresh
 // robot, lowered into the walking posture. Task `hubo-step` is step_length_m 0 (stepping in place,
 // the sagittal number fixed at 0); `hubo-forward` is 0.15 or 0.20 m steps.
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -33,6 +34,8 @@ struct PatternSample;
 }  // namespace gaitlab::sim
 
 namespace gaitlab::host {
+
+inline constexpr double kRadToDeg = 180.0 / M_PI;  // the reports and trajectories give angles in degrees
 
 struct HuboStates {
   std::vector<double> coronal;   // y, ydot
@@ -77,6 +80,7 @@ class HuboWalk {
 
  private:
   HuboStates observe() const;
+  int next_support() const;  // the side (0 left, 1 right) the next step stands on
   sim::WalkingController& controller() { return *controller_; }
 
   HuboTaskConfig config_;

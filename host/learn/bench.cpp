@@ -230,18 +230,12 @@ nlohmann::json bench_neat_xor(int seeds, int threads, int max_generations) {
     evaluations.push_back(evals);
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  auto median = [](auto v) {
-    std::sort(v.begin(), v.end());
-    if (v.empty()) return 0.0;
-    const size_t m = v.size() / 2;
-    return v.size() % 2 == 1 ? static_cast<double>(v[m]) : 0.5 * (static_cast<double>(v[m - 1]) + static_cast<double>(v[m]));
-  };
   return {{"bench", "neat-xor"},
           {"solved", solved},
           {"seeds", seeds},
-          {"generations_median", median(generations)},
+          {"generations_median", median_of(generations)},
           {"generations_worst", generations.empty() ? 0 : *std::max_element(generations.begin(), generations.end())},
-          {"evaluations_median", median(evaluations)},
+          {"evaluations_median", median_of(evaluations)},
           {"evaluations_per_s", wall_s > 0.0 ? static_cast<double>(total_evaluations) / wall_s : 0.0},
           {"wall_s", wall_s}};
 }

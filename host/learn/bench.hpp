@@ -1,9 +1,11 @@
 #pragma once
 // Every `hostd bench` benchmark, in one place; each returns the one JSON object the command prints.
 // Their names and keys are a contract (README's table of measured speeds): extend, never rename.
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -18,6 +20,15 @@ namespace gaitlab::host {
 // Adam, Smooth L1, a target network synced every 500 updates - the per-update work of a PyTorch DQN.
 // {"bench":"dqn-update","updates_per_s":..,"updates":..,"seconds":..,"batch":64,"buffer":100000,
 //  "network":"6-24-18-14-12"}.
+// The median of a bench's per-seed counts (0 for none): the middle one, or the mean of the two.
+template <typename T>
+double median_of(std::vector<T> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t m = v.size() / 2;
+  return v.size() % 2 == 1 ? static_cast<double>(v[m]) : 0.5 * (static_cast<double>(v[m - 1]) + static_cast<double>(v[m]));
+}
+
 nlohmann::json bench_dqn_update(double seconds);
 
 // `hostd bench walker-steps` (name "walker-steps", the walker's factory): an env's raw speed under

@@ -39,6 +39,9 @@ class TrainContext {
     (void)generations;
     return should_stop(total_steps, episodes);
   }
+  // A loop that ends on its own before any budget (cmac-q, once converged) says why, for the
+  // run's final message.
+  virtual void stopped_early(const char* reason) { (void)reason; }
   // One line of log.jsonl, and the progress display.
   virtual void on_episode(const EpisodeStats& stats) = 0;
   // Atomically replaces the run's checkpoint with `state` (write-then-rename).

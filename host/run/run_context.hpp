@@ -52,6 +52,7 @@ class RunContext : public TrainContext {
   bool should_stop(int64_t total_steps, int64_t episodes) const override;
   bool should_stop(int64_t total_steps, int64_t episodes, int64_t generations) const override;
   void on_episode(const EpisodeStats& stats) override;
+  void stopped_early(const char* reason) override { stop_reason_ = reason; }
   void save_checkpoint(const nlohmann::json& state) override;
   void save_policy(const nlohmann::json& policy) override;
   // Both files as a pair; the checkpoint records how many lines of log.jsonl it covers
@@ -59,7 +60,7 @@ class RunContext : public TrainContext {
   void save(const nlohmann::json& state, const nlohmann::json& policy) override;
 
   // Why the loop stopped, for the final message: "steps", "episodes", "generations", "minutes",
-  // "interrupted".
+  // "interrupted", or what the loop gave stopped_early ("converged").
   const char* stop_reason() const { return stop_reason_; }
   int64_t episodes_logged() const { return episodes_logged_; }
   const EpisodeStats& first() const { return first_; }

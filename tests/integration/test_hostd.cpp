@@ -633,6 +633,15 @@ TEST_CASE("cmac-q trains hubo-step in a run directory, resumes it, and hubo-forw
   CHECK(config["task"]["step_length_m"] == 0.15);
   CHECK(config["cmac-q"]["gamma"] == 0.7);  // the seed's Table 6
 
+  // A grid of one sway that falls and one that walks: the run stops on its own, converged.
+  std::ofstream(root / "converges.json")
+      << R"({"task": {"steps_per_trial": 2, "settle_s": 0.3, "sway_grid": [0.1, 0.06], "eval_episodes": 0}})";
+  ChildProcess converges(train({"--config", (root / "converges.json").string()}));
+  REQUIRE(converges.wait_exit(120s) == 0);
+  CHECK(output_value(converges.out(), "stopped") == "converged");
+  CHECK_THAT(output_value(converges.out(), "converged"), Catch::StartsWith("at trial "));
+  CHECK_THAT(converges.err(), Catch::Contains("no evaluation episode (task.eval_episodes 0)"));
+
   std::ofstream(root / "bad.json") << R"({"task": {"step_length_m": 0.5}})";
   ChildProcess bad(train({"--config", (root / "bad.json").string()}));
   REQUIRE(bad.wait_exit(20s) == 2);
